@@ -46,6 +46,13 @@ unknown rule, NB variance pooling and the inner-CV settings ``MSR_C`` /
   not above 89.5 % nor its former 87.5 %. Unknown actions, DBMM: false accepts
   82.8 %, wrong rejections 7.3 %, ROC AUC 0.807, false accepts at 90 % known recall
   69.6 % (SVM 0.812 / 69.6 %, NB 0.776 / 68.1 %).
+- MSR Action3D with the Moving Pose NN as the DBMM's third member
+  (``MSR_MOVING_POSE``, chosen by inner cross-validation; 53 s): SVM 86.8 %, NB
+  79.9 %, Moving Pose NN 89.4 %, DBMM **91.2 %** — above every member and the
+  published 89.5 % (the member is right on 19 of the 36 test sequences the SVM gets
+  wrong, wrong on 12 it gets right). Unknown actions, DBMM: false accepts 79.5 %,
+  wrong rejections 7.2 %, ROC AUC 0.820, false accepts at 90 % known recall 66.7 %
+  (SVM 0.812 / 69.6 %, NB 0.776 / 68.1 %).
 - Kinder-Gator (11 min): leave-one-participant-out children SVM 70.5 %, NB 66.5 %,
   DBMM 71.4 → 73.2 %; adults 71.4 / 71.0 / 75.0 %; trained on the adults, tested on the
   children 53.6 / 56.2 / 60.3 % (standard bone lengths 58.0 / 58.0 / 62.9 %).
@@ -117,6 +124,20 @@ MSR_DYNAMIC_WEIGHTS: Final[bool] = False
 #: it costs 1.8 points (:mod:`models.features`).
 MSR_SVM_VIEW: Final[tuple[str, ...]] = ("pose_mean", "pose_std", "speed", "fourier", "covariance")
 MSR_NB_VIEW: Final[tuple[str, ...]] = ("speed", "hod")
+#: Third DBMM member on MSR Action3D: naive-Bayes nearest neighbour on per-frame Moving
+#: Pose descriptors (``moving_pose`` of :mod:`models.recognize`), chosen the same way —
+#: leave-one-subject-out over the five training subjects, with the views above (SVM /
+#: NB / Moving Pose / DBMM): without it 83.8 / 78.9 / – / 88.0 %, with it 83.8 / 78.9 /
+#: 89.4 / **91.9 %**; the member is right on 29 of the 284 sequences the SVM gets
+#: wrong (and wrong on 13 the SVM gets right). Other third members measured the same
+#: way and not kept: 1-NN DTW on the body-frame joint trajectories 71.8 % (right on 19
+#: of the SVM's errors, wrong on 53 of its successes); an MLP on the standardised
+#: window features (one hidden layer of 256, alpha 1, with the augmented variants)
+#: 84.2 % (17 / 16) — hardly different from the SVM.
+MSR_MOVING_POSE: Final[bool] = True
+#: Name of the Moving Pose member's result in the report (not a ``method``: its
+#: accuracy is the arg-max of :meth:`MovementClassifier.member_proba`).
+MOVING_POSE_RESULT: Final[str] = "pose-nn"
 
 #: Kinder-Gator upper-body classes → the dataset's motion names they group.
 KG_UPPER_BODY: Final[dict[str, tuple[str, ...]]] = {
@@ -395,6 +416,7 @@ def evaluate_msr(
             dynamic_weights=MSR_DYNAMIC_WEIGHTS,
             svm_view=MSR_SVM_VIEW,
             nb_view=MSR_NB_VIEW,
+            moving_pose=MSR_MOVING_POSE,
         )
 
     report = Report("msr-action3d")
@@ -409,10 +431,20 @@ def evaluate_msr(
     )
     y = [it.label for it in test]
     for m in METHODS:
+        if m == "dbmm" and clf.moving_pose:
+            proba = np.vstack(
+                [
+                    clf.member_proba(part, "moving_pose")
+                    for part in _chunks([it.frames for it in test], 25)
+                ]
+            )
+            pose = [clf.classes_[i] for i in proba.argmax(axis=1)]
+            sec.results.append(score(MOVING_POSE_RESULT, y, pose, classes))
         sec.results.append(score(m, y, preds[m], classes))
     sec.notes.append(f"published bar (Lie group, Vemulapalli et al. CVPR 2014): {MSR_BAR:.1%}")
+    members = "SVM, NB, Moving Pose NN" if clf.moving_pose else "SVM, NB"
     sec.notes.append(
-        "DBMM static weights (SVM, NB) from held-out entropies: "
+        f"DBMM static weights ({members}) from held-out entropies: "
         f"{np.round(clf.weights_, 3).tolist()}"
     )
     sec.notes.append(

@@ -23,7 +23,14 @@ single-threaded — the difference is the load); add_class on MSR (19 → 20 act
 SVMs must be retrained); on the default library 0.79 s wall, 0.5 s CPU (was 0.75 s).
 With the MSR feature views of :mod:`app.evaluate` (load average ≈ 1–3): fit 10.5 s;
 classify 2.9 ms median (p95 3.2); add_class 0.82 s on MSR, 0.39 s on the default
-library (which keeps every block for both members).
+library (which keeps every block for both members). With the Moving Pose NN as the
+third member on MSR (``app.evaluate.MSR_MOVING_POSE``; one BLAS thread, load ≈ 1, two
+runs): fit 7.9–8.3 s; classify 6.5–7.0 ms median (p95 8.5–9.0; 2.9 ms without the
+member) — over the 5 ms target on MSR; add_class 0.66–0.71 s on MSR, 0.40–0.43 s on
+the default library; accuracy on this 19-action split DBMM 92.7 %, SVM 84.9 %, NB
+78.8 %, Moving Pose NN 91.5 %. The default library (product default, member off):
+classify 4.2 ms median; with the member switched on: classify 88–92 ms median,
+add_class 0.49 s — why it stays off there.
 
     .venv/bin/python bench/recognize.py
 """
@@ -42,7 +49,13 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from app.config import AppConfig  # noqa: E402
-from app.evaluate import MSR_C, MSR_DYNAMIC_WEIGHTS, MSR_NB_VIEW, MSR_SVM_VIEW  # noqa: E402
+from app.evaluate import (  # noqa: E402
+    MSR_C,
+    MSR_DYNAMIC_WEIGHTS,
+    MSR_MOVING_POSE,
+    MSR_NB_VIEW,
+    MSR_SVM_VIEW,
+)
 from app.library import TRAIN_PER_MOVEMENT, new_classifier  # noqa: E402
 from models.datasets import MSR_RATE_HZ, list_msr_action3d, read_msr_action3d  # noqa: E402
 from models.human import LIBRARY_MOVEMENTS, synthetic_dataset  # noqa: E402
@@ -83,6 +96,7 @@ def main() -> None:
         dynamic_weights=MSR_DYNAMIC_WEIGHTS,
         svm_view=MSR_SVM_VIEW,
         nb_view=MSR_NB_VIEW,
+        moving_pose=MSR_MOVING_POSE,
     )
     clf.fit(train_w, train_y, groups=train_g)
     fit_s = time.perf_counter() - t0
@@ -98,10 +112,15 @@ def main() -> None:
         c = clf if m == "dbmm" else clf.with_method(m)
         pred = [c.classes_[i] for i in c.predict_proba(test_w).argmax(axis=1)]
         acc[m] = float(np.mean(np.array(pred) == np.array(test_y)))
+    if clf.moving_pose:
+        proba = clf.member_proba(test_w, "moving_pose")
+        pred = [clf.classes_[i] for i in proba.argmax(axis=1)]
+        acc["pose-nn"] = float(np.mean(np.array(pred) == np.array(test_y)))
     t0 = time.perf_counter()
     clf.add_class(held_out_action, new_demos)
     add_s = time.perf_counter() - t0
-    lib_add_s, lib_size = _library_add_class()
+    lib_add_s, lib_size, lib_ms = _library_add_class(False)
+    lib_mp_add_s, _, lib_mp_ms = _library_add_class(True)
     med, p95 = statistics.median(lat), float(np.percentile(lat, 95))
     verdict = "met" if med < CLASSIFY_TARGET_MS else "NOT met"
     add_verdict = "met" if lib_add_s < ADD_TARGET_S else "NOT met"
@@ -114,15 +133,30 @@ def main() -> None:
         f"{add_verdict}); MSR "
         f"cross-subject accuracy on {len(test_w)} windows of 19 actions: DBMM {acc['dbmm']:.1%}, "
         f"SVM {acc['svm']:.1%}, NB {acc['nb']:.1%}"
+        + (f", Moving Pose NN {acc['pose-nn']:.1%}" if "pose-nn" in acc else "")
+        + f"; default library (product default, no Moving Pose member): classify {lib_ms:.2f} "
+        f"ms/window median; with the Moving Pose member on: classify {lib_mp_ms:.2f} ms/window "
+        f"median, add_class {lib_mp_add_s:.2f} s"
     )
 
 
-def _library_add_class() -> tuple[float, int]:
+def _library_add_class(moving_pose: bool) -> tuple[float, int, float]:
     """Seconds to teach "punch" (3 demonstrations) to the default library's classifier
-    (the median of 3 tries on copies), and its number of training windows."""
+    (the median of 3 tries on copies), its number of training windows, and the median
+    classify time (ms) of 20 windows; ``moving_pose``: with the Moving Pose member on
+    (off in the product default)."""
     cfg = AppConfig()
     windows, labels = synthetic_dataset(LIBRARY_MOVEMENTS, TRAIN_PER_MOVEMENT, rng=0)
-    lib = new_classifier(cfg).fit(windows, labels)
+    lib = new_classifier(cfg)
+    if moving_pose:
+        lib = MovementClassifier(**{**lib.get_params(), "moving_pose": True})
+    lib.fit(windows, labels)
+    probe, _ = synthetic_dataset(LIBRARY_MOVEMENTS, 3, rng=7)
+    lat = []
+    for w in probe[:20]:
+        t = time.perf_counter()
+        lib.classify(w)
+        lat.append((time.perf_counter() - t) * 1e3)
     demos, _ = synthetic_dataset(["punch"], 3, rng=5)
     arrays = lib.to_arrays()
     times = []
@@ -131,7 +165,7 @@ def _library_add_class() -> tuple[float, int]:
         t0 = time.perf_counter()
         c.add_class("punch", demos)
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), sum(lib.training_size().values())
+    return statistics.median(times), sum(lib.training_size().values()), statistics.median(lat)
 
 
 if __name__ == "__main__":

@@ -53,6 +53,10 @@ one vector of :func:`feature_size` values whatever T is:
 
 Measured (MSR Action3D, bench/recognize.py): ≈1 ms per window of 60 frames.
 
+:func:`moving_pose` gives per-frame descriptors instead (body-frame positions, their
+velocities and accelerations, for the frame-level nearest-neighbour member of
+:mod:`models.recognize`); it does not change the vector above.
+
 Tried and not kept (MSR Action3D, linear SVM with C = 0.1, leave-one-subject-out
 cross-validation over the five training subjects; these blocks: 86.9 %): each block
 dropped in turn 84.0–86.2 % (all of them help); one block weighted ×0.5 or ×2
@@ -137,6 +141,9 @@ N_FOURIER: Final[int] = 4
 HOD_BINS: Final[int] = 8
 #: Smoothing of trajectories before differences (seconds, Gaussian σ).
 SMOOTH_S: Final[float] = 0.05
+#: Smoothing of the joint trajectories of :func:`moving_pose` (seconds, Gaussian σ:
+#: one frame at MSR Action3D's 15 Hz).
+MP_SMOOTH_S: Final[float] = 1.0 / 15.0
 
 _N_POS: Final[int] = 3 * len(POS_JOINTS)
 _N_ANG: Final[int] = 10
@@ -411,12 +418,48 @@ def subwindow_features(
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must be in (0, 1], got {fraction}")
     p = normalise_window(window, facing, proportions)
-    n = len(p)
+    rows = [_features(p[sl], rate_hz) for sl in subwindow_slices(len(p), n_sub, fraction)]
+    return np.stack(rows)
+
+
+def subwindow_slices(n: int, n_sub: int, fraction: float) -> list[slice]:
+    """The frames of the steps of :func:`subwindow_features` in a window of ``n``
+    frames: ``n_sub`` sub-windows of ``fraction`` of it, evenly spaced from its start to
+    its end, then the whole window."""
     length = max(2, round(fraction * n)) if n >= 2 else n
     starts = [int(s) for s in np.linspace(0, n - length, n_sub).round()] if n_sub else []
-    rows = [_features(p[s : s + length], rate_hz) for s in starts]
-    rows.append(_features(p, rate_hz))
-    return np.stack(rows)
+    return [slice(s, s + length) for s in starts] + [slice(0, n)]
+
+
+def moving_pose_size() -> int:
+    """Length of each row :func:`moving_pose` returns."""
+    return 3 * _N_POS
+
+
+def moving_pose(
+    window: FloatArray, rate_hz: float = 30.0, facing: bool = True, proportions: bool = False
+) -> FloatArray:
+    """Per-frame "Moving Pose" descriptors (T, :func:`moving_pose_size`) of a window
+    (Zanfir, Leordeanu and Sminchisescu, ICCV 2013): the 14 joint positions in the body
+    frame (:func:`normalise_window`), smoothed in time (Gaussian σ = ``MP_SMOOTH_S``),
+    then their velocities (per second) and accelerations (per second²) from central
+    differences — the pose and how it is moving at each instant. The three parts are
+    in their own units; :mod:`models.recognize` weighs them."""
+    if not rate_hz > 0:
+        raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+    from scipy.ndimage import gaussian_filter1d
+
+    p = normalise_window(window, facing, proportions)
+    pos = p[:, list(POS_JOINTS)].reshape(len(p), -1)
+    sigma = MP_SMOOTH_S * rate_hz
+    if len(pos) > 3 and sigma >= 0.3:
+        pos = gaussian_filter1d(pos, sigma=sigma, axis=0, mode="nearest")
+    if len(pos) >= 2:
+        vel = np.asarray(np.gradient(pos, axis=0)) * rate_hz
+        acc = np.asarray(np.gradient(vel, axis=0)) * rate_hz
+    else:
+        vel = acc = np.zeros_like(pos)
+    return np.asarray(np.concatenate([pos, vel, acc], axis=1))
 
 
 def _features(p: FloatArray, rate_hz: float) -> FloatArray:

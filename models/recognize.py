@@ -1,5 +1,6 @@
-"""Movement recognition: SVM, Gaussian Naive Bayes and their DBMM mixture, with an
-explicit "unknown" answer and incremental learning of new movements.
+"""Movement recognition: SVM, Gaussian Naive Bayes (and optionally a nearest-neighbour
+member on per-frame Moving Pose descriptors) and their DBMM mixture, with an explicit
+"unknown" answer and incremental learning of new movements.
 
 Usage::
 
@@ -8,6 +9,7 @@ Usage::
     clf.fit(windows, labels)              # windows: sequence of (T_i, 15, 3) arrays
     clf.predict(windows)                  # -> list[str | None]; None = unknown
     clf.predict_proba(windows)            # -> (n, len(clf.classes_))
+    clf.member_proba(windows, "svm")      # one member's own posterior
     label, best, confidence = clf.classify(window)
     clf.add_class("big_wave", demos)      # refit with the new demonstrations
     arrays = clf.to_arrays()              # dict[str, ndarray], no pickle
@@ -47,6 +49,24 @@ floored at ``STD_FLOOR`` × its block's median, each block of
   75 % with fully pooled variances (values tried: 0, 0.5, 0.8, 1); on the test
   subjects 77.3 % → 83.2 %.)
 
+- *Moving Pose NN* (``moving_pose=True``; off by default): a non-parametric,
+  frame-level member. Every frame of every training source (and of its mirror image,
+  for mirrored classes; not of the augmented variants) is kept as a "Moving Pose"
+  descriptor (:func:`models.features.moving_pose`: the 14 body-frame joint positions,
+  their velocities and accelerations, Zanfir et al., ICCV 2013; each part divided by
+  its mean absolute value over the training frames, velocity weighted
+  ``MP_VELOCITY_WEIGHT``, acceleration ``MP_ACCEL_WEIGHT``). A window's score for a
+  class is minus the mean, over its frames, of the squared distance to the nearest
+  training frame of that class (naive-Bayes nearest neighbour, Boiman et al., CVPR
+  2008): it matches each instant of the motion, where the other two see statistics of
+  the whole window, and so errs on other windows. Its scores get a held-out
+  temperature too. Learning a class is only storing its frames. Cost: one distance
+  per (window frame, training frame). Measured (``bench/recognize.py``, one thread):
+  ``classify`` 6.5–7.0 ms median per MSR window with it (10 800 training frames;
+  3.5 ms of it the member), against 2.9 ms without; on the default library (5 s
+  windows at 30 Hz) 88–92 ms with it, 4.2 ms without — far over the 5 ms budget, hence
+  off by default (``add_class`` stays at 0.4–0.5 s either way).
+
 **Feature views.** ``svm_view`` and ``nb_view`` (None: every block; else a list of
 block names of :func:`models.features.feature_blocks`) restrict each base classifier
 to some blocks: the SVM's weights outside its view are zero (its inputs there are
@@ -58,8 +78,8 @@ different views they make different mistakes. The default (None, None) keeps the
 former behaviour; ``naomi eval`` on MSR Action3D uses the views chosen by inner
 cross-validation there (:mod:`app.evaluate`).
 
-**DBMM** (:mod:`models.dbmm`): the two posteriors are mixed with the published entropy
-weights, estimated from their *held-out* posteriors, then updated over successive
+**DBMM** (:mod:`models.dbmm`): the two (three) posteriors are mixed with the published
+entropy weights, estimated from their *held-out* posteriors, then updated over successive
 sub-windows of the window (``n_sub`` sub-windows of ``sub_fraction`` of its length,
 evenly spaced, then the whole window as the last step) with the previous step's
 posterior as the prior (additive ``smoothing``). ``predict`` treats each window on its
@@ -77,6 +97,30 @@ cross-validation over the five training subjects (SVM on all blocks but ``hod``,
 both its members but no better than before, and still under the published 89.5 %; the
 inner-CV gain (+2.4 points, 7 of 284 sequences) did not carry over to the test
 subjects. More or other feature blocks did not help either (:mod:`models.features`).
+With the Moving Pose NN as a third member (``moving_pose=True``, chosen like the rest
+by leave-one-subject-out cross-validation over the five training subjects only; inner
+CV SVM / NB / Moving Pose / DBMM 83.8 / 78.9 / 89.4 / 91.9 %, against 88.0 % for the
+two-member DBMM; the member right on 29 of the 46 sequences the SVM gets wrong, wrong
+on 13 the SVM gets right): test subjects SVM 86.8 %, NB 79.9 %, Moving Pose NN 89.4 %,
+DBMM **91.2 %** — above each member and the published 89.5 %.
+
+*Third members tried and not kept* (same inner CV, same SVM / NB views): 1-NN DTW
+(``dtaidistance``) on the body-frame joint trajectories 71.8 % alone, right on 19 of
+the SVM's errors but wrong on 53 of its successes; an MLP (the published "ANN"
+member) on the standardised window features 73.9–84.2 % (one hidden layer of 256 with
+alpha 0.01 / 1 without the augmented variants 73.9 / 78.2 %, with them alpha 1 / 10
+84.2 / 82.4 %; (128, 64) 81.3 %), right on only 15–19 of the SVM's errors — it errs
+much as the SVM does; k-NN frame votes (k = 10) instead of the nearest-neighbour
+distances 77.8–85.9 %. Moving Pose settings (member alone / DBMM; the DBMM figures
+from a quick simulation of the mixture on the saved inner-CV posteriors, the
+integrated classifier then gave 91.9 % at the kept setting): positions only 61.3 %
+alone; velocity, acceleration weights (0.5, 0.25) 83.1 % alone, (0.75, 0.6) 89.8 /
+90.8 %, (1, 0.5) 90.1 / 91.9 %, (1.5, 0.5) 89.4 / **92.3 %** (kept), (1, 1) 90.1 /
+91.9 %, (1, 0.25) 89.4 / 91.2 %, (2, 0.5) 90.1 / 91.9 %; standard bone lengths 83.1–
+88.4 % alone for the same weights; plain rather than squared distances 90.5 / 91.2 %
+at (1, 0.5). With the member, the DBMM's dynamic weight update gave 92.3 % and
+smoothing 0.3 91.9 % in inner CV — one sequence either way, so ``app.evaluate``'s
+former settings were kept.
 
 **Held-out data.** ``fit`` runs a ``cv_folds``-fold cross-validation grouped by source
 (``groups`` if given, e.g. the participant; augmented variants always stay with their
@@ -126,7 +170,8 @@ answered unknown. After :meth:`add_class` the calibration is kept (the new class
 its distance scale).
 
 **Persistence without pickle.** :meth:`MovementClassifier.to_arrays` returns plain
-arrays (training features as float32, labels, groups, mirror flags, the parameters as
+arrays (training features as float32, labels, groups, mirror flags, the Moving Pose
+member's training frames as float32 with the training row of each, the parameters as
 JSON text, and the fitted model as arrays); :meth:`from_arrays` restores a classifier
 that predicts exactly like the saved one without refitting (loading costs reading the
 arrays: 20 MB for 1600 training windows) and that can learn further classes.
@@ -153,17 +198,22 @@ from models.features import (
     FEATURES_VERSION,
     feature_blocks,
     feature_size,
+    moving_pose,
+    moving_pose_size,
     normalise_window,
     subwindow_features,
+    subwindow_slices,
     window_features,
 )
 
 Method = Literal["dbmm", "svm", "nb"]
+#: The DBMM's members, for :meth:`MovementClassifier.member_proba`.
+Member = Literal["svm", "nb", "moving_pose"]
 MirrorMode = Literal["none", "one_armed", "all"]
 IntArray = NDArray[np.int64]
 
 #: Version of the :meth:`MovementClassifier.to_arrays` layout.
-FORMAT_VERSION: Final[int] = 3
+FORMAT_VERSION: Final[int] = 4
 #: Fewest calibration sources for a data-driven rejection threshold.
 MIN_CALIBRATION: Final[int] = 5
 #: Floor of a feature's spread, as a fraction of its block's median spread.
@@ -188,6 +238,12 @@ NORM_QUANTILE: Final[float] = 0.9
 #: Smallest spread of each test's normalisation (distance, doubt, density): when the
 #: held-out values hardly vary, slightly unusual windows must not look novel.
 SPREAD_FLOOR: Final[FloatArray] = np.array([0.25, MIN_DOUBT, 1.0])
+#: Weights of the velocity and acceleration parts of the Moving Pose descriptor (each
+#: part first divided by its mean absolute value over the training frames; the pose
+#: part has weight 1), chosen by inner cross-validation on MSR Action3D (module
+#: docstring).
+MP_VELOCITY_WEIGHT: Final[float] = 1.5
+MP_ACCEL_WEIGHT: Final[float] = 0.5
 
 _EPS: Final[float] = 1e-12
 
@@ -223,6 +279,12 @@ class _Model:
     nb_pca_proj: FloatArray  # (D, q'): standardised features → the NB's PCA scores
     nb_pca_offset: FloatArray  # (q',)
     nb_pca_var: FloatArray  # (q',) variance of each of them (whitening)
+    # Moving Pose member (empty when off): descriptor scaling and the training frames'
+    # scaled descriptors, sorted by class
+    mp_inv: FloatArray  # (P,) per-value factor of the raw Moving Pose descriptor
+    mp_train: FloatArray  # (F, P) every training frame, scaled
+    mp_class: IntArray  # (F,) its class index (non-decreasing)
+    mp_sq: FloatArray  # (F,) squared norm of each row of mp_train
     # unknown rule, per method (rows: svm, nb, dbmm) and test (columns: distance, doubt,
     # density): test value → (value − loc) / spread (spread inf: test off); the novelty
     # is the largest of them, unknown above ``nov_threshold``
@@ -231,6 +293,7 @@ class _Model:
     nov_threshold: FloatArray = field(default_factory=lambda: np.full(3, DEFAULT_THRESHOLD))
     temperature_svm: float = 1.0
     temperature_nb: float = 1.0
+    temperature_mp: float = 1.0
     weights: FloatArray = field(default_factory=lambda: np.array([0.5, 0.5]))
 
 
@@ -253,12 +316,16 @@ _MODEL_ARRAYS: Final[tuple[str, ...]] = (
     "nb_pca_proj",
     "nb_pca_offset",
     "nb_pca_var",
+    "mp_inv",
+    "mp_train",
+    "mp_class",
+    "mp_sq",
     "weights",
     "nov_loc",
     "nov_spread",
     "nov_threshold",
 )
-_MODEL_SCALARS: Final[tuple[str, ...]] = ("temperature_svm", "temperature_nb")
+_MODEL_SCALARS: Final[tuple[str, ...]] = ("temperature_svm", "temperature_nb", "temperature_mp")
 #: The methods in the order of the rows of the unknown rule's arrays.
 _METHODS: Final[tuple[Method, ...]] = ("svm", "nb", "dbmm")
 
@@ -372,7 +439,8 @@ class MovementClassifier:
     unknown rule), ``cv_folds`` (folds of the calibration), ``n_components`` (PCA size
     of the NB projection and of the novelty embedding), ``nb_pooling`` (NB variance
     pooling), ``svm_view`` and ``nb_view`` (feature blocks each base classifier sees;
-    None: all).
+    None: all), ``moving_pose`` (add the Moving Pose nearest-neighbour member to the
+    DBMM).
     """
 
     def __init__(
@@ -396,6 +464,7 @@ class MovementClassifier:
         nb_pooling: float = 0.8,
         svm_view: Sequence[str] | None = None,
         nb_view: Sequence[str] | None = None,
+        moving_pose: bool = False,
     ) -> None:
         if method not in ("dbmm", "svm", "nb"):
             raise ValueError(f"method must be 'dbmm', 'svm' or 'nb', got {method!r}")
@@ -440,6 +509,7 @@ class MovementClassifier:
         self.nb_pooling = float(nb_pooling)
         self.svm_view: tuple[str, ...] | None = views[0]
         self.nb_view: tuple[str, ...] | None = views[1]
+        self.moving_pose = bool(moving_pose)
         self.classes_: list[str] = []
         # training data: one row per training window (sources and their variants)
         self._X = np.empty((0, feature_size()))
@@ -447,6 +517,10 @@ class MovementClassifier:
         self._group: IntArray = np.empty(0, dtype=np.int64)  # source group (CV, novelty)
         self._is_source: NDArray[np.bool_] = np.empty(0, dtype=bool)
         self._mirrored: dict[str, bool] = {}
+        # Moving Pose member: raw descriptors of the frames of the source windows (and
+        # of their mirror images), with the training row each belongs to
+        self._F = np.empty((0, moving_pose_size()))
+        self._F_row: IntArray = np.empty(0, dtype=np.int64)
         self._model: _Model | None = None
 
     # ------------------------------------------------------------------ parameters
@@ -472,6 +546,7 @@ class MovementClassifier:
             "nb_pooling": self.nb_pooling,
             "svm_view": None if self.svm_view is None else list(self.svm_view),
             "nb_view": None if self.nb_view is None else list(self.nb_view),
+            "moving_pose": self.moving_pose,
         }
 
     # ------------------------------------------------------------------ training
@@ -502,6 +577,8 @@ class MovementClassifier:
         self._group = np.empty(0, dtype=np.int64)
         self._is_source = np.empty(0, dtype=bool)
         self._mirrored = {}
+        self._F = np.empty((0, moving_pose_size()))
+        self._F_row = np.empty(0, dtype=np.int64)
         self._model = None
         rng = np.random.default_rng([self.random_state, 0])
         for name in sorted(set(labs)):
@@ -542,6 +619,10 @@ class MovementClassifier:
             raise ValueError(f"name {name!r} is not a known class (known: {self.classes_})")
         keep = np.array([lab != name for lab in self._label])
         removed = self._X[~keep]
+        new_row = np.cumsum(keep) - 1
+        frames = keep[self._F_row]
+        self._F = self._F[frames]
+        self._F_row = new_row[self._F_row[frames]].astype(np.int64)
         self._X = self._X[keep]
         self._label = [lab for lab, k in zip(self._label, keep, strict=True) if k]
         self._group = self._group[keep]
@@ -583,6 +664,10 @@ class MovementClassifier:
         ):
             setattr(model, attr, np.asarray(getattr(model, attr))[order])
         model.train_class = np.array([perm[int(c)] for c in model.train_class], dtype=np.int64)
+        mp_class = np.array([perm[int(c)] for c in model.mp_class], dtype=np.int64)
+        by_class = np.argsort(mp_class, kind="stable")
+        model.mp_train, model.mp_class = model.mp_train[by_class], mp_class[by_class]
+        model.mp_sq = model.mp_sq[by_class]
         self.classes_ = [renamed[i] for i in order]
         return self
 
@@ -635,21 +720,34 @@ class MovementClassifier:
         rows: list[FloatArray] = []
         grp: list[int] = []
         src: list[bool] = []
+        frames: list[FloatArray] = []
+        frame_rows: list[IntArray] = []
+
+        def add_frames(v: FloatArray, row: int) -> None:
+            mp = moving_pose(v, self.rate_hz, self.facing, self.proportions)
+            frames.append(mp)
+            frame_rows.append(np.full(len(mp), row, dtype=np.int64))
+
         for i, (w, g) in enumerate(zip(windows, groups, strict=True)):
             try:
                 base = window_features(w, self.rate_hz, self.facing, self.proportions)
             except ValueError as err:
                 where = positions[i] if positions is not None else i
                 raise ValueError(f"windows[{where}]: {err}") from err
+            first = len(self._X) + len(rows)  # this source's training row
+            if self.moving_pose:
+                add_frames(w, first)
             feats = [base]
             variants = [augment_window(w, rng) for _ in range(self.n_augment)]
             if mirror:
                 variants += [mirror_window(v) for v in [w, *variants]]
-            for v in variants:
+            for j, v in enumerate(variants):
                 try:
                     feats.append(window_features(v, self.rate_hz, self.facing, self.proportions))
                 except ValueError:
                     continue  # a variant lost the body (e.g. a crop of untracked frames)
+                if self.moving_pose and mirror and j == self.n_augment:
+                    add_frames(v, first + len(feats) - 1)  # the source's mirror image
             rows += feats
             grp += [int(g)] * len(feats)
             src += [True] + [False] * (len(feats) - 1)
@@ -658,6 +756,9 @@ class MovementClassifier:
         self._group = np.concatenate([self._group, np.array(grp, dtype=np.int64)])
         self._is_source = np.concatenate([self._is_source, np.array(src, dtype=bool)])
         self._mirrored[name] = mirror
+        if frames:
+            self._F = np.vstack([self._F, *frames])
+            self._F_row = np.concatenate([self._F_row, *frame_rows])
 
     # ------------------------------------------------------------------ fitting
 
@@ -695,6 +796,7 @@ class MovementClassifier:
                 model = self._fit_models(self._X, y, k, base=old, reuse=reuse)
                 model.temperature_svm = old.temperature_svm
                 model.temperature_nb = old.temperature_nb
+                model.temperature_mp = old.temperature_mp
                 model.weights = old.weights.copy()
                 model.nov_loc = old.nov_loc.copy()
                 model.nov_spread = old.nov_spread.copy()
@@ -839,9 +941,12 @@ class MovementClassifier:
         k: int,
         base: _Model | None = None,
         reuse: Mapping[int, tuple[FloatArray, float, bool]] | None = None,
+        *,
+        rows: IntArray | None = None,
     ) -> _Model:
         """Fit every model on (X, y); with ``base``, keep its scaler and PCA basis and
-        the ``reuse``d binary SVMs (class index → (coef, intercept))."""
+        the ``reuse``d binary SVMs (class index → (coef, intercept)). ``rows``: which
+        training rows X holds (None: all), for the Moving Pose member's frames."""
 
         n, d = X.shape
         if base is None:
@@ -898,6 +1003,9 @@ class MovementClassifier:
         var = (1.0 - self.nb_pooling) * var + self.nb_pooling * pooled[None]
         var = var + 1e-9 * max(float(U.var(axis=0).max()), 1e-12)  # GaussianNB's var_smoothing
         prior = np.bincount(y, minlength=k) / n
+        mp_inv, mp_train, mp_class = self._fit_moving_pose(y, base, rows)
+        mp_sq = (mp_train**2).sum(axis=1)
+        n_members = 3 if self.moving_pose else 2
         return _Model(
             mean=mean,
             inv=inv,
@@ -917,7 +1025,50 @@ class MovementClassifier:
             nb_pca_proj=nb_pproj,
             nb_pca_offset=nb_poff,
             nb_pca_var=nb_pvar,
+            mp_inv=mp_inv,
+            mp_train=mp_train,
+            mp_class=mp_class,
+            mp_sq=mp_sq,
+            # uniform until the held-out calibration sets them (none without folds)
+            weights=np.full(n_members, 1.0 / n_members),
         )
+
+    def _fit_moving_pose(
+        self, y: IntArray, base: _Model | None, rows: IntArray | None
+    ) -> tuple[FloatArray, FloatArray, IntArray]:
+        """The Moving Pose member: the scaled descriptors of the frames of the training
+        ``rows`` (labelled ``y``), sorted by class. Each part (pose, velocity,
+        acceleration) is divided by its mean absolute value (the pose's about its mean)
+        over these frames, or ``base``'s scaling is kept."""
+        p = moving_pose_size()
+        if not self.moving_pose:
+            return np.zeros(p), np.empty((0, p)), np.empty(0, dtype=np.int64)
+        n_rows = len(self._label)
+        local = np.full(n_rows, -1, dtype=np.int64)
+        if rows is None:
+            local[:] = np.arange(n_rows)
+        else:
+            local[rows] = np.arange(len(rows))
+        keep = local[self._F_row] >= 0
+        F = self._F[keep]
+        cls = y[local[self._F_row[keep]]]
+        if base is not None:
+            inv = base.mp_inv
+        else:
+            third = p // 3
+            inv = np.zeros(p)
+            if len(F):
+                parts = (
+                    np.abs(F[:, :third] - F[:, :third].mean(axis=0)).mean(),
+                    np.abs(F[:, third : 2 * third]).mean(),
+                    np.abs(F[:, 2 * third :]).mean(),
+                )
+                for i, (part, weight) in enumerate(
+                    zip(parts, (1.0, MP_VELOCITY_WEIGHT, MP_ACCEL_WEIGHT), strict=True)
+                ):
+                    inv[i * third : (i + 1) * third] = weight / max(float(part), 1e-9)
+        order = np.argsort(cls, kind="stable")
+        return inv, np.asarray(F[order] * inv), cls[order].astype(np.int64)
 
     def _folds(self, y: IntArray) -> list[tuple[IntArray, IntArray]]:
         """Held-out folds over source groups (variants stay with their source)."""
@@ -948,11 +1099,14 @@ class MovementClassifier:
             return
         dec_parts, ll_parts, y_parts, held_parts, train_parts = [], [], [], [], []
         dens_parts: list[FloatArray] = []
+        mp_parts: list[FloatArray] = []
         for train, held in self._folds(y):
             present = np.unique(y[train])
             if len(present) < 2:
                 continue
-            sub = self._fit_models(self._X[train], np.searchsorted(present, y[train]), len(present))
+            sub = self._fit_models(
+                self._X[train], np.searchsorted(present, y[train]), len(present), rows=train
+            )
             test = held[np.isin(y[held], present)]
             if test.size == 0:
                 continue
@@ -961,6 +1115,15 @@ class MovementClassifier:
             ll = np.full((len(test), k), -np.inf)
             dec[:, present] = self._svm_decision(sub, Xt)
             ll[:, present] = self._nb_loglik(sub, Xt)
+            if self.moving_pose:
+                mps = np.full((len(test), k), -np.inf)
+                mps[:, present] = np.stack(
+                    [
+                        self._mp_scores(sub, self._F[self._F_row == r] * sub.mp_inv, 0)[-1]
+                        for r in test
+                    ]
+                )
+                mp_parts.append(mps)
             dens = np.full((len(test), k), -np.inf)
             dens[:, present] = ll[:, present] - sub.nb_logprior
             dens_parts.append(dens.max(axis=1))
@@ -991,10 +1154,26 @@ class MovementClassifier:
         )
         p_svm = _softmax(np.where(np.isfinite(dec), dec * model.temperature_svm, -np.inf))
         p_nb = _softmax(np.where(np.isfinite(ll), ll * model.temperature_nb, -np.inf))
-        model.weights = entropy_weights(np.array([mean_entropy(p_svm), mean_entropy(p_nb)]))
+        members = [p_svm, p_nb]
+        if self.moving_pose:
+            mps = np.vstack(mp_parts)
+            # the scores' scale depends on the descriptor (squared distances of 126
+            # values): a coarse search over log t first, as the bounded search alone
+            # can stop on the plateau where every posterior is saturated
+            f = nll(mps)
+            grid = np.exp(np.linspace(np.log(1e-5), np.log(1e3), 41))
+            best = int(np.argmin([f(float(t)) for t in grid]))
+            lo, hi = grid[max(best - 1, 0)], grid[min(best + 1, len(grid) - 1)]
+            model.temperature_mp = float(
+                minimize_scalar(f, bounds=(float(lo), float(hi)), method="bounded").x
+            )
+            members.append(
+                _softmax(np.where(np.isfinite(mps), mps * model.temperature_mp, -np.inf))
+            )
+        model.weights = entropy_weights(np.array([mean_entropy(p) for p in members]))
         if len(yt) < MIN_CALIBRATION:
             return
-        mix = model.weights[0] * p_svm + model.weights[1] * p_nb
+        mix = np.einsum("m,mnk->nk", model.weights, np.stack(members))
         held_rows = np.concatenate(held_parts)
         density = -np.concatenate(dens_parts)
         for m, p in enumerate((p_svm, p_nb, mix)):
@@ -1078,6 +1257,33 @@ class MovementClassifier:
         ll = -0.5 * (np.log(2 * np.pi * model.nb_var)[None] + diff**2 / model.nb_var[None]).sum(-1)
         return np.asarray(ll + model.nb_logprior)
 
+    @staticmethod
+    def _mp_scores(model: _Model, D: FloatArray, n_sub: int, fraction: float = 1.0) -> FloatArray:
+        """Moving Pose member's scores (n_sub + 1, K) of a window's scaled per-frame
+        descriptors ``D`` (T, P), one row per DBMM step (:func:`subwindow_slices`, the
+        whole window last): for every class, minus the mean over the step's frames of
+        the squared distance to the nearest training frame of the class (-inf for a
+        class without frames). Naive-Bayes nearest neighbour (Boiman et al., CVPR 2008)
+        on Moving Pose frames: non-parametric, it sees each instant of the motion."""
+        k = len(model.svm_intercept)
+        steps = subwindow_slices(len(D), n_sub, fraction)
+        counts = np.bincount(model.mp_class, minlength=k)
+        present = np.flatnonzero(counts)
+        out = np.full((len(steps), k), -np.inf)
+        if present.size == 0 or len(D) == 0:
+            return out
+        d2 = (D**2).sum(axis=1)[:, None] + model.mp_sq[None, :] - 2.0 * D @ model.mp_train.T
+        starts = (np.cumsum(counts) - counts)[present]
+        nearest = np.maximum(np.minimum.reduceat(d2, starts, axis=1), 0.0)  # (T, present)
+        for i, sl in enumerate(steps):
+            out[i, present] = -nearest[sl].mean(axis=0)
+        return out
+
+    def _mp_probs(self, model: _Model, window: FloatArray, n_sub: int) -> FloatArray:
+        """The Moving Pose member's posterior (n_sub + 1, K) at each DBMM step."""
+        D = moving_pose(window, self.rate_hz, self.facing, self.proportions) * model.mp_inv
+        return _softmax(self._mp_scores(model, D, n_sub, self.sub_fraction) * model.temperature_mp)
+
     def _base_probs(self, model: _Model, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         p_svm = _softmax(self._svm_decision(model, X) * model.temperature_svm)
         p_nb = _softmax(self._nb_loglik(model, X) * model.temperature_nb)
@@ -1097,10 +1303,12 @@ class MovementClassifier:
                 facing=self.facing,
                 proportions=self.proportions,
             )
-            p_svm, p_nb = self._base_probs(model, F)
-            steps = np.stack([p_svm, p_nb], axis=1)  # (S, 2, K)
+            members = list(self._base_probs(model, F))
+            if self.moving_pose:
+                members.append(self._mp_probs(model, window, self.n_sub))
+            steps = np.stack(members, axis=1)  # (S, N, K)
             res = dbmm(steps, model.weights, self.smoothing, self.dynamic_weights)
-            mix = model.weights[0] * p_svm[-1] + model.weights[1] * p_nb[-1]
+            mix = model.weights @ steps[-1]
             return res.posterior, F[-1], 1.0 - float(mix.max())
         x = window_features(window, self.rate_hz, self.facing, self.proportions)[None]
         p_svm, p_nb = self._base_probs(model, x)
@@ -1135,6 +1343,28 @@ class MovementClassifier:
         """Posterior (n, len(classes_)) of the method for each window (rows sum to 1)."""
         return np.stack([post for post, _ in self._evaluate(windows)])
 
+    def member_proba(self, windows: Sequence[FloatArray], member: Member) -> FloatArray:
+        """Full-window posterior (n, len(classes_)) of one DBMM member: ``"svm"``,
+        ``"nb"`` or ``"moving_pose"`` (ValueError unless the classifier was built with
+        ``moving_pose=True``)."""
+        if member not in ("svm", "nb", "moving_pose"):
+            raise ValueError(f"member must be 'svm', 'nb' or 'moving_pose', got {member!r}")
+        if member == "moving_pose" and not self.moving_pose:
+            raise ValueError("member 'moving_pose' needs MovementClassifier(moving_pose=True)")
+        model = self._fitted()
+        ws = _check_windows(windows, "windows")
+        out = []
+        for i, w in enumerate(ws):
+            try:
+                if member == "moving_pose":
+                    out.append(self._mp_probs(model, w, 0)[-1])
+                else:
+                    x = window_features(w, self.rate_hz, self.facing, self.proportions)[None]
+                    out.append(self._base_probs(model, x)[0 if member == "svm" else 1][0])
+            except ValueError as err:
+                raise ValueError(f"windows[{i}]: {err}") from err
+        return np.stack(out)
+
     def novelty(self, windows: Sequence[FloatArray]) -> FloatArray:
         """Novelty (n,) of each window: the larger of its two rejection tests, each in
         units of its calibrated threshold; above 1 the window is answered unknown."""
@@ -1156,7 +1386,8 @@ class MovementClassifier:
 
     @property
     def weights_(self) -> FloatArray:
-        """The static DBMM weights (SVM, NB) from the held-out entropies."""
+        """The static DBMM weights (SVM, NB, and Moving Pose when on) from the held-out
+        entropies."""
         return self._fitted().weights.copy()
 
     def predict_with_confidence(self, windows: Sequence[FloatArray]) -> list[Recognition]:
@@ -1195,6 +1426,8 @@ class MovementClassifier:
             "group": self._group.copy(),
             "is_source": self._is_source.copy(),
             "mirrored": np.array([self._mirrored.get(c, False) for c in self.classes_]),
+            "F": self._F.astype(np.float32),
+            "F_row": self._F_row.copy(),
         }
         for name in _MODEL_ARRAYS:
             out[f"model_{name}"] = np.asarray(getattr(model, name)).copy()
@@ -1229,6 +1462,19 @@ class MovementClassifier:
             clf._label = [str(classes[i]) for i in label]
             clf._group = np.asarray(arrays["group"], dtype=np.int64)
             clf._is_source = np.asarray(arrays["is_source"], dtype=bool)
+            F = np.asarray(arrays["F"], dtype=np.float64)
+            F_row = np.asarray(arrays["F_row"], dtype=np.int64)
+            if (
+                F.ndim != 2
+                or F.shape[1] != moving_pose_size()
+                or F_row.shape != (len(F),)
+                or (F_row.size and not 0 <= F_row.min() <= F_row.max() < len(X))
+            ):
+                raise ValueError(
+                    f"arrays: F must be (f, {moving_pose_size()}) with one training row "
+                    f"index per frame, got F {F.shape}, F_row {F_row.shape}"
+                )
+            clf._F, clf._F_row = F, F_row
             mirrored = np.asarray(arrays["mirrored"], dtype=bool)
             clf._mirrored = {str(c): bool(m) for c, m in zip(classes, mirrored, strict=True)}
             fields: dict[str, object] = {
@@ -1241,6 +1487,7 @@ class MovementClassifier:
                 }
             )
             fields["train_class"] = np.asarray(fields["train_class"], dtype=np.int64)
+            fields["mp_class"] = np.asarray(fields["mp_class"], dtype=np.int64)
             clf._model = _Model(**fields)  # type: ignore[arg-type]
             clf.classes_ = [str(c) for c in classes]
         except KeyError as err:

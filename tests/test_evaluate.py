@@ -57,7 +57,8 @@ def test_msr_smoke_run(shared_data: Path) -> None:
         shared_data / "msr-action3d", rejection=False, progress=False, max_per_class=1
     )
     (section,) = report.sections
-    assert [r.method for r in section.results] == ["svm", "nb", "dbmm"]
+    # the DBMM's third member (Moving Pose NN) reports its own accuracy too
+    assert [r.method for r in section.results] == ["svm", "nb", "pose-nn", "dbmm"]
     for r in section.results:
         assert r.n == 20 and 0.0 <= r.accuracy <= 1.0
         assert r.confusion.sum() == 20 and len(r.classes) == 20
@@ -87,11 +88,11 @@ def test_cli_eval_quick_with_plot_and_json(
     )
     assert code == 0
     out = capsys.readouterr().out
-    assert "SVM" in out and "NB" in out and "DBMM" in out and "F1" in out
+    assert "SVM" in out and "NB" in out and "POSE-NN" in out and "DBMM" in out and "F1" in out
     assert png.read_bytes()[:4] == b"\x89PNG"
     data = json.loads(js.read_text())
     assert data["dataset"] == "msr-action3d"
-    assert {r["method"] for r in data["sections"][0]["results"]} == {"svm", "nb", "dbmm"}
+    assert {r["method"] for r in data["sections"][0]["results"]} == {"svm", "nb", "pose-nn", "dbmm"}
 
 
 def test_cli_eval_bad_path_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
