@@ -148,18 +148,18 @@ class SkeletonFrame(Message):
     @field_validator("joints", "confidence")
     @classmethod
     def _known_joints(cls, value: dict[str, Any] | None) -> dict[str, Any] | None:
-        if value is not None:
+        # (written for speed: every frame of the 30 Hz stream passes here)
+        if value is not None and not value.keys() <= JOINT_INDEX.keys():
             unknown = sorted(set(value) - JOINT_INDEX.keys())
-            if unknown:
-                raise ValueError(f"unknown joint(s) {unknown}; expected names from {list(JOINTS)}")
+            raise ValueError(f"unknown joint(s) {unknown}; expected names from {list(JOINTS)}")
         return value
 
     @field_validator("joints")
     @classmethod
     def _plausible(cls, value: dict[str, Vec3]) -> dict[str, Vec3]:
-        for name, xyz in value.items():
-            if any(abs(c) > 100.0 for c in xyz):
-                raise ValueError(f"joint {name!r} at {list(xyz)} is over 100 m from the sensor")
+        for name, (x, y, z) in value.items():
+            if not (-100.0 <= x <= 100.0 and -100.0 <= y <= 100.0 and -100.0 <= z <= 100.0):
+                raise ValueError(f"joint {name!r} at {[x, y, z]} is over 100 m from the sensor")
         return value
 
 

@@ -234,7 +234,7 @@ class Bus:
                 pub = self._publishers.get(suffix)
                 if pub is None:
                     pub = self.session.declare_publisher(
-                        self.key(suffix), encoding=zenoh.Encoding(JSON)
+                        self.key(suffix), encoding=zenoh.Encoding(JSON), express=True
                     )
                     self._publishers[suffix] = pub
         pub.put(message.model_dump_json(exclude_none=True))

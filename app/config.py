@@ -94,6 +94,14 @@ class ImitationSettings(_Strict):
     speed: float = Field(default=0.3, gt=0.0, le=1.0, description="fraction of max speed")
     min_cutoff_hz: float = Field(default=1.0, gt=0.0, description="One Euro filter")
     beta: float = Field(default=0.3, ge=0.0, description="One Euro filter speed coefficient")
+    cpu_latency_us: int | None = Field(
+        default=None,
+        ge=0,
+        le=10_000_000,
+        description="Linux PM QoS CPU latency request held while the daemon runs "
+        "(/dev/cpu_dma_latency): keeps the CPUs out of idle states slower to leave than "
+        "this; 0 = never idle (lowest latency, most power); null = no request",
+    )
 
 
 class RecognitionSettings(_Strict):

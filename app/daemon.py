@@ -38,6 +38,7 @@ from adapters.messages import (
 )
 from app.bus import Bus
 from app.config import AppConfig
+from app.cpu_latency import CpuLatencyRequest
 from app.library import MovementLibrary
 from app.ports import BusEmitter, BusRobot, BusSpeech, CommandGate
 from app.store import Store
@@ -122,6 +123,7 @@ class Daemon:
         self.machine: Interaction | None = None
         self.emitter: BusEmitter | None = None
         self.robot: BusRobot | None = None
+        self.cpu_latency: CpuLatencyRequest | None = None
 
     # lifecycle ---------------------------------------------------------------
 
@@ -135,6 +137,9 @@ class Daemon:
                 f"another naomi daemon already runs for robot_id {cfg.robot_id!r} on this "
                 "Zenoh network (two daemons would both drive the robot)"
             )
+        if cfg.imitation.cpu_latency_us is not None:
+            self.cpu_latency = CpuLatencyRequest(cfg.imitation.cpu_latency_us)
+            self.cpu_latency.hold()
         self.store.setup()
         self.store.begin_session({"robot_id": cfg.robot_id, "pid": os.getpid()})
         self.library = MovementLibrary(cfg, self.store)
@@ -269,6 +274,8 @@ class Daemon:
                 log.exception("adapter %s did not close cleanly", name)
         self.bus.close()
         self.store.close()
+        if self.cpu_latency is not None:
+            self.cpu_latency.release()
         log.info("naomi daemon stopped")
 
     # queries -----------------------------------------------------------------

@@ -1,16 +1,23 @@
 """Imitation latency: skeleton frames from one process → ``robot/command`` seen by another.
 
 A sender process publishes skeleton frames at 30 Hz to a daemon (``naomi run``, its own
-process) and, right after each frame, a raw Zenoh ping to this process. Both the sender
-and this process are Zenoh clients of the daemon's session (as stand-alone adapters and
-outside clients are), so the ping travels the same route as the frame — sender → the
-daemon's Zenoh runtime → this process — without naomi's code on the way. Per frame:
+process), each right after a raw Zenoh ping to this process. Both the sender and this
+process are Zenoh clients of the daemon's session (as stand-alone adapters and outside
+clients are), so the ping travels the same route as the frame — sender → the daemon's
+Zenoh runtime → this process — without naomi's code on the way. The ping goes first:
+the daemon's Zenoh runtime handles one link's messages in order, and a ping sent after
+the frame would wait for naomi's subscriber callback and hide that time in the hop.
+Per frame:
 
-- path = command arrival − frame send (the route + naomi's own work);
+- path = command arrival − ping send (the route + naomi's own work);
 - hop  = ping arrival − ping send (the same route, raw Zenoh, measured in the same run);
 - own  = path − hop (naomi's share: validation, queue, retargeting, publishing).
 
-Prints one line: p50/p99 of path, hop and own (target: own p99 < 1 ms).
+Two runs: the daemon holding a CPU latency request of 0 µs (``imitation.cpu_latency_us:
+0``, :mod:`app.cpu_latency`: idle CPUs poll instead of sleeping, so a frame's work
+does not start on cold caches), then without a request (the default). Prints one line:
+p50/p99 of path, hop and own for both (target: own p99 < 1 ms, with the request; the
+run stops with an error when the daemon cannot make it — it needs root).
 Usage: python bench/imitation_latency.py [--seconds 30]
 """
 
@@ -61,9 +68,10 @@ start = time.monotonic()
 n = 0
 while time.monotonic() - start < seconds:
     n += 1
+    payload = json.dumps({"t": n / 30.0, "joints": frame(n / 30.0)})
     sent = time.time()
-    skel.put(json.dumps({"t": n / 30.0, "joints": frame(n / 30.0)}))
-    ping.put(json.dumps({"sent": sent}))
+    ping.put(json.dumps({"sent": sent}))  # first: its forwarding never waits for naomi's
+    skel.put(payload)
     nxt = start + n / 30.0
     time.sleep(max(0.0, nxt - time.monotonic()))
 print("sent", n, flush=True)
@@ -71,16 +79,21 @@ s.close()
 """
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seconds", type=float, default=30.0)
-    args = ap.parse_args()
+def measure(seconds: float, cpu_latency_us: int | None) -> tuple[int, dict[str, list[float]]]:
+    """One run: frames sent, and the path/hop/own delays (seconds) of each command."""
     tmp = Path(tempfile.mkdtemp(prefix="naomi-bench-"))
     port = free_port()
-    cfg = write_config(tmp, port, log_level="WARNING")
+    cfg = write_config(
+        tmp, port, log_level="WARNING", imitation={"cpu_latency_us": cpu_latency_us}
+    )
     daemon = Proc(["run", "--config", str(cfg)])
     try:
         daemon.wait_for(lambda line: "daemon ready" in line, 120)
+        if any("imitation.cpu_latency_us" in line for line in daemon.lines):
+            raise SystemExit(
+                "imitation_latency: the daemon could not hold the CPU latency request "
+                "(needs write access to /dev/cpu_dma_latency)"
+            )
         s = raw_session(port, mode="client")
         lock = threading.Lock()
         pings: list[tuple[float, float]] = []  # (sent, arrived)
@@ -103,8 +116,8 @@ def main() -> None:
         ]
         list(s.get("naomi/nao/status", timeout=5.0))
         sender = subprocess.run(
-            [sys.executable, "-c", SENDER, str(port), str(args.seconds)],
-            capture_output=True, text=True, timeout=args.seconds + 60, check=True,
+            [sys.executable, "-c", SENDER, str(port), str(seconds)],
+            capture_output=True, text=True, timeout=seconds + 60, check=True,
         )
         time.sleep(0.5)
         for sub in subs:
@@ -115,7 +128,7 @@ def main() -> None:
     n_sent = int(sender.stdout.split()[-1])
     pings.sort()
     sent_times = [p[0] for p in pings]
-    path, hop, own = [], [], []
+    out: dict[str, list[float]] = {"path": [], "hop": [], "own": []}
     for arrived in commands:
         i = bisect.bisect_right(sent_times, arrived) - 1
         if i < 0:
@@ -124,20 +137,35 @@ def main() -> None:
         d_path, d_hop = arrived - sent, ping_arrival - sent
         if d_path > 1.0 / 30.0:
             continue  # not this frame's command (only when frames are dropped)
-        path.append(d_path)
-        hop.append(d_hop)
-        own.append(d_path - d_hop)
+        out["path"].append(d_path)
+        out["hop"].append(d_hop)
+        out["own"].append(d_path - d_hop)
+    return n_sent, out
 
-    def p(xs: list[float], q: float) -> float:
-        return float(np.percentile(np.asarray(xs) * 1000.0, q))
 
-    verdict = "met" if own and p(own, 99) < 1.0 else "NOT met"
+def _ms(xs: list[float], q: float) -> float:
+    return float(np.percentile(np.asarray(xs) * 1000.0, q)) if xs else float("nan")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=30.0)
+    args = ap.parse_args()
+    parts = []
+    verdict = "NOT met"
+    for label, request in (("CPU latency request 0 us", 0), ("no request", None)):
+        n_sent, d = measure(args.seconds, request)
+        if request == 0 and d["own"] and _ms(d["own"], 99) < 1.0:
+            verdict = "met"
+        parts.append(
+            f"{label}: {len(d['path'])}/{n_sent} frames -> robot/command, "
+            f"path p50 {_ms(d['path'], 50):.3f} p99 {_ms(d['path'], 99):.3f} ms, "
+            f"raw zenoh hop p50 {_ms(d['hop'], 50):.3f} p99 {_ms(d['hop'], 99):.3f} ms, "
+            f"naomi's own share p50 {_ms(d['own'], 50):.3f} p99 {_ms(d['own'], 99):.3f} ms"
+        )
     print(
-        f"imitation_latency: {len(path)}/{n_sent} frames -> robot/command; "
-        f"path p50 {p(path, 50):.3f} ms p99 {p(path, 99):.3f} ms; "
-        f"raw zenoh hop p50 {p(hop, 50):.3f} ms p99 {p(hop, 99):.3f} ms; "
-        f"naomi's own share p50 {p(own, 50):.3f} ms p99 {p(own, 99):.3f} ms "
-        f"(target p99 < 1 ms: {verdict})"
+        "imitation_latency: " + "; ".join(parts)
+        + f" (target own p99 < 1 ms with imitation.cpu_latency_us: 0: {verdict})"
     )
 
 

@@ -33,7 +33,7 @@ from adapters.messages import STATES
 from fsm.commands import Intent, normalise_name
 from fsm.ports import Background, Classification, Demo, Emitter, Library, Options, Robot, Speech
 from fsm.table import INTENT_TRIGGERS, TRANSITIONS
-from models.body import INDEX, frame_to_array
+from models.body import frame_to_array
 from models.nao import KINESTHETIC_JOINTS
 from models.retarget import Retargeter
 
@@ -42,7 +42,7 @@ log = logging.getLogger(__name__)
 #: States in which the robot mirrors the user's arms.
 MIRRORING = frozenset({"imitate", "record", "listen", "record_demo"})
 #: Joints a frame must hold to count as a tracked user.
-_CORE = (INDEX["torso"], INDEX["left_shoulder"], INDEX["right_shoulder"])
+_CORE = ("torso", "left_shoulder", "right_shoulder")
 #: Longest sleep of the controller's thread between inputs, s (it wakes earlier for a
 #: timer or a lost user; see :meth:`Interaction.run`).
 _IDLE_WAIT = 0.5
@@ -295,9 +295,11 @@ class Interaction:
             self._stopping = True
 
     def _on_frame(self, f: Frame) -> None:
-        arr = frame_to_array(f.joints)
-        if np.isnan(arr[list(_CORE)]).any():
-            return  # not a usable body: treated like no frame
+        joints = f.joints
+        for name in _CORE:  # plain Python: numpy's first call on cold caches costs more
+            xyz = joints.get(name)
+            if xyz is None or math.isnan(xyz[0]) or math.isnan(xyz[1]) or math.isnan(xyz[2]):
+                return  # not a usable body: treated like no frame
         self._last_seen = f.arrival
         if not self.user_present:
             self.user_present = True
@@ -308,7 +310,7 @@ class Interaction:
             self.state == "idle"
             and self.options.require_calibration
             and self._detector
-            and self._detector(arr, f.arrival)
+            and self._detector(frame_to_array(joints), f.arrival)
         ):
             self.trigger("calibrated")
         if self.state in MIRRORING:
@@ -317,7 +319,7 @@ class Interaction:
                 self.robot.command(angles, self.options.imitation_speed)
         if self.state in {"record", "record_demo"}:
             self._window_t.append(f.t)
-            self._window.append(arr)
+            self._window.append(frame_to_array(joints))
 
     def _on_component(self, c: ComponentChanged) -> None:
         self.emitter.event("adapter", component=c.component, alive=c.alive)
