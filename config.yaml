@@ -49,6 +49,9 @@ fsm:
 imitation:
   mirror: true           # face to face: the robot is the user's mirror image
   speed: 0.3
+  # cpu_latency_us: 0    # hold a Linux PM QoS request while running (needs root or write
+  #                      # access to /dev/cpu_dma_latency): idle CPUs poll instead of
+  #                      # sleeping, the mirroring path's own latency drops ~2x; costs power
 
 recognition:
   method: dbmm           # dbmm | svm | nb

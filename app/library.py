@@ -185,6 +185,24 @@ class MovementLibrary:
             log.info("built the default movement library in %.1f s", time.perf_counter() - t0)
         self._names = self.store.names()
         self._classifier = self._load_or_train() if self._names else None
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Compute every stored movement's motion and classify one still window now,
+        so that the first answer after start does not pay for them (about 10 ms a
+        motion; first calls also load code and fill caches). A movement whose motion
+        cannot be made is logged and left for :meth:`motion` to report when asked."""
+        for name in self.names():
+            try:
+                self.motion(name)
+            except Exception as err:
+                log.warning("movement %r: its motion cannot be made (%s)", name, err)
+        if self._classifier is not None and self._classifier.classes_:
+            from models.features import NEUTRAL_POSE
+
+            still = np.repeat(NEUTRAL_POSE[None] * 0.35, int(2 * CLASSIFIER_RATE_HZ), axis=0)
+            times = np.arange(len(still)) / CLASSIFIER_RATE_HZ
+            self.classify(still, times)
 
     def _cache_path(self) -> Path:
         return self.cfg.resolve(self.cfg.library.cache)

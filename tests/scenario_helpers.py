@@ -106,12 +106,19 @@ class Feed:
                         return item
                 left = deadline - now()
                 if left <= 0:
-                    seen = [
-                        {k: v for k, v in i.items() if k not in ("angles", "names", "_at")}
-                        for i in self.items[max(0, after - self.dropped) :][-12:]
-                    ]
-                    raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}; "
-                                         f"last seen: {seen}")
+                    start = max(0, after - self.dropped)
+
+                    def brief(items: list[Record]) -> list[Record]:
+                        return [
+                            {k: v for k, v in i.items() if k not in ("angles", "names", "_at")}
+                            for i in items
+                        ]
+
+                    raise AssertionError(
+                        f"timed out after {timeout:.0f} s waiting for {what}; last seen: "
+                        f"{brief(self.items[start:][-12:])}; just before: "
+                        f"{brief(self.items[max(0, start - 6) : start])}"
+                    )
                 self._cond.wait(min(left, 0.2))
 
 

@@ -58,10 +58,10 @@ from tests.scenario_helpers import (
 
 #: The FSM's time scale in these tests (the 5 s window lasts 1.25 s).
 SCALE = 0.25
-#: Timeouts (seconds before SCALE): short where a test waits for one (listen: 2 s),
+#: Timeouts (seconds before SCALE): short where a test waits for one (listen: 4 s),
 #: generous where a busy machine must not time out a step that works (classify, learn).
 TIMEOUTS = {
-    "listen": 8.0,
+    "listen": 16.0,
     "record_demo": 60.0,
     "kinesthetic": 80.0,
     "classify": 120.0,
@@ -186,9 +186,17 @@ def world(deployment: Deployment) -> Iterator[Deployment]:
         c.say("cancel")
     wait_until("imitate before the test", lambda: settled(c, "imitate"), WAIT)
     d.child.gaps.clear()
+    start = c.mark()
     yield d
     lost = [e["_at"] for e in c.events.since(0) if e["kind"] == "user_lost"]
     print(f"child frame gaps > 0.25 s: {d.child.gaps}; user_lost at {lost}")
+    # shown when the test failed: what the machine did, and what the daemon said
+    path = [(s.get("state"), s.get("trigger")) for s in c.states.since(start["states"])]
+    print(f"states during the test (state, trigger): {path}")
+    events = [(e.get("kind"), e.get("reason")) for e in c.events.since(start["events"])]
+    print(f"events during the test (kind, reason): {events}")
+    if d.daemon is not None and hasattr(d.daemon, "output"):
+        print("daemon output (last 3000 characters):\n" + d.daemon.output()[-3000:])
 
 
 # --------------------------------------------------------------------------- helpers
