@@ -53,7 +53,8 @@ unknown rule, NB variance pooling and the inner-CV settings ``MSR_C`` /
   wrong, wrong on 12 it gets right). Unknown actions, DBMM: false accepts 79.5 %,
   wrong rejections 7.2 %, ROC AUC 0.820, false accepts at 90 % known recall 66.7 %
   (SVM 0.812 / 69.6 %, NB 0.776 / 68.1 %).
-- Kinder-Gator (11 min): leave-one-participant-out children SVM 70.5 %, NB 66.5 %,
+- Kinder-Gator, without the Moving Pose member (11 min): leave-one-participant-out
+  children SVM 70.5 %, NB 66.5 %,
   DBMM 71.4 → 73.2 %; adults 71.4 / 71.0 / 75.0 %; trained on the adults, tested on the
   children 53.6 / 56.2 / 60.3 % (standard bone lengths 58.0 / 58.0 / 62.9 %).
   Unknown movements, DBMM (trained on the adults, tested on the children): false
@@ -62,6 +63,18 @@ unknown rule, NB variance pooling and the inner-CV settings ``MSR_C`` /
   point is calibrated on held-out *adults* and children's movements look less like
   the adults' (a third of the accepted known ones are misclassified anyway); ROC AUC
   0.852, false accepts at 90 % known recall 37.9 %.
+- Kinder-Gator with the Moving Pose NN as the DBMM's third member (``KG_MOVING_POSE``,
+  the MSR settings untouched, every training frame kept; 51 min, one thread):
+  leave-one-participant-out children SVM 70.5 %, NB 66.5 %, Moving Pose NN 73.7 %,
+  DBMM **75.9 %** (was 73.2 %); adults 71.4 / 71.0 / 82.1 / 77.7 % (was 75.0 %) — the
+  member alone beats the mixture on the adults; trained on the adults, tested on the
+  children 53.6 / 56.2 / 65.6 / **67.9 %** (was 60.3 %), standard bone lengths 58.0 /
+  58.0 / 63.8 / 67.9 % (was 62.9 %). Still far under the 90 % target. Unknown
+  movements, DBMM: false accepts 17.1 % (full-body motions 5.4 %, held-out upper-body
+  classes 48.7 %), wrong rejections 36.3 %, ROC AUC 0.830 (was 0.852), false accepts
+  at 90 % known recall 46.9 % (was 37.9 %): no better at rejection (why not examined).
+  The "was" figures are the measurement above, not re-run; SVM and NB, which the
+  member does not touch, came out identical.
 """
 
 from __future__ import annotations
@@ -135,6 +148,12 @@ MSR_NB_VIEW: Final[tuple[str, ...]] = ("speed", "hod")
 #: window features (one hidden layer of 256, alpha 1, with the augmented variants)
 #: 84.2 % (17 / 16) — hardly different from the SVM.
 MSR_MOVING_POSE: Final[bool] = True
+#: The Moving Pose NN member on Kinder-Gator (``evaluate_kinder_gator``), with the
+#: settings chosen on MSR Action3D, every training frame kept (nothing tuned on
+#: Kinder-Gator): DBMM leave-one-participant-out children 73.2 → 75.9 %, adults 75.0 →
+#: 77.7 %, adults → children 60.3 → 67.9 % (module docstring); the unknown rule did
+#: not gain (its ROC is worse). The evaluation then takes 51 min instead of 11.
+KG_MOVING_POSE: Final[bool] = True
 #: Name of the Moving Pose member's result in the report (not a ``method``: its
 #: accuracy is the arg-max of :meth:`MovementClassifier.member_proba`).
 MOVING_POSE_RESULT: Final[str] = "pose-nn"
@@ -349,11 +368,21 @@ def _predict_all(
     chunk: int = 25,
 ) -> dict[str, list[str]]:
     preds: dict[str, list[str]] = {m: [] for m in METHODS}
+    if clf.moving_pose:
+        preds[MOVING_POSE_RESULT] = []
     for part in _chunks(windows, chunk):
         for m, p in _closed_set(clf, part).items():
             preds[m] += p
+        if clf.moving_pose:
+            proba = clf.member_proba(part, "moving_pose")
+            preds[MOVING_POSE_RESULT] += [clf.classes_[i] for i in proba.argmax(axis=1)]
         progress.step(label, len(part))
     return preds
+
+
+def _result_names(preds: dict[str, list[str]]) -> list[str]:
+    """The reported results in order: SVM, NB, the Moving Pose NN (when on), DBMM."""
+    return [m for m in ("svm", "nb", MOVING_POSE_RESULT, "dbmm") if m in preds]
 
 
 # --------------------------------------------------------------------------- MSR
@@ -430,16 +459,7 @@ def evaluate_msr(
         f"{len(train)} + {len(test)} sequences, {len(classes)} actions"
     )
     y = [it.label for it in test]
-    for m in METHODS:
-        if m == "dbmm" and clf.moving_pose:
-            proba = np.vstack(
-                [
-                    clf.member_proba(part, "moving_pose")
-                    for part in _chunks([it.frames for it in test], 25)
-                ]
-            )
-            pose = [clf.classes_[i] for i in proba.argmax(axis=1)]
-            sec.results.append(score(MOVING_POSE_RESULT, y, pose, classes))
+    for m in _result_names(preds):
         sec.results.append(score(m, y, preds[m], classes))
     sec.notes.append(f"published bar (Lie group, Vemulapalli et al. CVPR 2014): {MSR_BAR:.1%}")
     members = "SVM, NB, Moving Pose NN" if clf.moving_pose else "SVM, NB"
@@ -531,9 +551,11 @@ def evaluate_kinder_gator(
     rejection: bool = True,
     progress: bool = True,
     participants: Sequence[str] | None = None,
+    moving_pose: bool = KG_MOVING_POSE,
 ) -> Report:
     """Kinder-Gator evaluation (see the module docstring). ``participants``: restrict to
-    these participant ids (a quick run); None: all."""
+    these participant ids (a quick run); None: all. ``moving_pose``: the DBMM's Moving
+    Pose NN member (:data:`KG_MOVING_POSE`)."""
     t0 = time.perf_counter()
     classes = dict(KG_UPPER_BODY)
     if drawing:
@@ -566,11 +588,12 @@ def evaluate_kinder_gator(
             mirror="all",
             n_augment=KG_AUGMENT,
             proportions=standard,
+            moving_pose=moving_pose,
         )
 
     report = Report("kinder-gator")
     if lopo:
-        preds: dict[str, dict[int, str]] = {m: {} for m in METHODS}
+        preds: dict[str, dict[int, str]] = {}
         for person in people:
             tr = [it for it in items if it.subject != person]
             te_idx = [i for i, it in enumerate(items) if it.subject == person]
@@ -581,9 +604,9 @@ def evaluate_kinder_gator(
             p = _predict_all(
                 clf, [items[i].frames for i in te_idx], bar, f"test participant {person}"
             )
-            for m in METHODS:
-                for i, lab in zip(te_idx, p[m], strict=True):
-                    preds[m][i] = lab
+            for m, labs in p.items():
+                for i, lab in zip(te_idx, labs, strict=True):
+                    preds.setdefault(m, {})[i] = lab
         for group, title in (("child", "children"), ("adult", "adults")):
             idx = [i for i, it in enumerate(items) if it.group == group]
             if not idx:
@@ -593,7 +616,7 @@ def evaluate_kinder_gator(
                 f"participants, {len(idx)} trials, {len(names)} classes (trained on all other "
                 "participants, children and adults)"
             )
-            for m in METHODS:
+            for m in _result_names({m: [] for m in preds}):
                 sec.results.append(
                     score(m, [items[i].label for i in idx], [preds[m][i] for i in idx], names)
                 )
@@ -613,7 +636,7 @@ def evaluate_kinder_gator(
                 f"{len(names)} classes"
                 + (", standard bone lengths (proportions=True)" if standard else "")
             )
-            for m in METHODS:
+            for m in _result_names(p):
                 sec.results.append(score(m, [it.label for it in children], p[m], names))
             report.sections.append(sec)
         if rejection:

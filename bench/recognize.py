@@ -32,6 +32,19 @@ the default library; accuracy on this 19-action split DBMM 92.7 %, SVM 84.9 %, N
 classify 4.2 ms median; with the member switched on: classify 88–92 ms median,
 add_class 0.49 s — why it stays off there.
 
+The verdicts are the product's: ``classify`` and ``add_class`` of the default library's
+classifier as :func:`app.library.new_classifier` makes it (the product default); the
+same library without the Moving Pose member is printed beside it, and the MSR figures
+(with the member when ``MSR_MOVING_POSE``) are information only. Measured (one BLAS
+thread, load ≈ 1, two runs): product default (member off) classify 4.08–4.42 ms
+median (p95 4.81), add_class 0.52–0.55 s — both met; with the member condensed to 32
+k-means centres per class (``mp_codebook=32``, single-precision distances): classify
+5.43–5.74 ms median (p95 5.73–7.24) — not under 5 ms, so not the default — add_class
+0.53–0.61 s; 64 centres in double precision 6.20 ms, add_class 1.04 s (before
+add_class stopped rescaling the unchanged classes' frames). MSR with the full member
+(information): classify 7.8–10.9 ms median (the machine's load varied), add_class
+0.84–1.47 s, accuracy DBMM 92.7 %, Moving Pose NN 91.5 %.
+
     .venv/bin/python bench/recognize.py
 """
 
@@ -41,6 +54,7 @@ import os
 import statistics
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +76,9 @@ from models.human import LIBRARY_MOVEMENTS, synthetic_dataset  # noqa: E402
 from models.recognize import MovementClassifier  # noqa: E402
 
 CLASSIFY_TARGET_MS = 5.0
+#: Codebook size of the condensed Moving Pose member measured beside a product default
+#: without the member.
+CODEBOOK = 32
 ADD_TARGET_S = 1.0
 
 
@@ -119,41 +136,68 @@ def main() -> None:
     t0 = time.perf_counter()
     clf.add_class(held_out_action, new_demos)
     add_s = time.perf_counter() - t0
-    lib_add_s, lib_size, lib_ms = _library_add_class(False)
-    lib_mp_add_s, _, lib_mp_ms = _library_add_class(True)
+    lib = _library(None)
+    if lib.moving_pose:
+        other, other_name = _library({"moving_pose": False}), "without the member"
+    else:
+        other = _library({"moving_pose": True, "mp_codebook": CODEBOOK})
+        other_name = f"with the member condensed to {CODEBOOK} centres per class"
     med, p95 = statistics.median(lat), float(np.percentile(lat, 95))
-    verdict = "met" if med < CLASSIFY_TARGET_MS else "NOT met"
-    add_verdict = "met" if lib_add_s < ADD_TARGET_S else "NOT met"
+    verdict = "met" if lib.classify_ms < CLASSIFY_TARGET_MS else "NOT met"
+    add_verdict = "met" if lib.add_s < ADD_TARGET_S else "NOT met"
+    member = (
+        f"Moving Pose member on, codebook {lib.codebook or 'off (every frame)'}"
+        if lib.moving_pose
+        else "no Moving Pose member"
+    )
     print(
-        f"recognize: fit {fit_s:.1f} s ({len(clf.training_size())} actions, "
-        f"{sum(clf.training_size().values())} training windows), classify {med:.2f} ms/window "
-        f"median (p95 {p95:.2f}; target < {CLASSIFY_TARGET_MS:.0f} ms: {verdict}), add_class "
-        f"{add_s:.2f} s from 3 demos ({len(clf.classes_)} actions), {lib_add_s:.2f} s on the "
-        f"default library ({lib_size} training windows; target < {ADD_TARGET_S:.0f} s: "
-        f"{add_verdict}); MSR "
-        f"cross-subject accuracy on {len(test_w)} windows of 19 actions: DBMM {acc['dbmm']:.1%}, "
-        f"SVM {acc['svm']:.1%}, NB {acc['nb']:.1%}"
+        f"recognize: default library (product default: {member}; {lib.size} training "
+        f"windows, {lib.frames} member frames): classify {lib.classify_ms:.2f} ms/window "
+        f"median (p95 {lib.p95_ms:.2f}; target < {CLASSIFY_TARGET_MS:.0f} ms: {verdict}), "
+        f"add_class {lib.add_s:.2f} s from 3 demos (target < {ADD_TARGET_S:.0f} s: "
+        f"{add_verdict}), fit {lib.fit_s:.1f} s; {other_name}: classify "
+        f"{other.classify_ms:.2f} ms/window median (p95 {other.p95_ms:.2f}), add_class "
+        f"{other.add_s:.2f} s | "
+        f"MSR (information, not the verdict): fit {fit_s:.1f} s ({len(clf.training_size())} "
+        f"actions, {sum(clf.training_size().values())} training windows), classify "
+        f"{med:.2f} ms/window median (p95 {p95:.2f}), add_class {add_s:.2f} s from 3 demos "
+        f"({len(clf.classes_)} actions); cross-subject accuracy on {len(test_w)} windows of "
+        f"19 actions: DBMM {acc['dbmm']:.1%}, SVM {acc['svm']:.1%}, NB {acc['nb']:.1%}"
         + (f", Moving Pose NN {acc['pose-nn']:.1%}" if "pose-nn" in acc else "")
-        + f"; default library (product default, no Moving Pose member): classify {lib_ms:.2f} "
-        f"ms/window median; with the Moving Pose member on: classify {lib_mp_ms:.2f} ms/window "
-        f"median, add_class {lib_mp_add_s:.2f} s"
     )
 
 
-def _library_add_class(moving_pose: bool) -> tuple[float, int, float]:
-    """Seconds to teach "punch" (3 demonstrations) to the default library's classifier
-    (the median of 3 tries on copies), its number of training windows, and the median
-    classify time (ms) of 20 windows; ``moving_pose``: with the Moving Pose member on
-    (off in the product default)."""
+@dataclass(frozen=True)
+class _LibraryTimes:
+    moving_pose: bool
+    codebook: int
+    size: int
+    frames: int
+    fit_s: float
+    classify_ms: float
+    p95_ms: float
+    add_s: float
+
+
+def _library(override: dict[str, object] | None) -> _LibraryTimes:
+    """The default library's classifier (``app.library.new_classifier``, the product
+    default; ``override``: other parameters) fitted on the built-in movements'
+    synthetic users: the median and p95 classify time (ms) of 48 other synthetic
+    windows, and the seconds to teach "punch" (3 demonstrations; the median of 3 tries
+    on restored copies)."""
     cfg = AppConfig()
     windows, labels = synthetic_dataset(LIBRARY_MOVEMENTS, TRAIN_PER_MOVEMENT, rng=0)
     lib = new_classifier(cfg)
-    if moving_pose:
-        lib = MovementClassifier(**{**lib.get_params(), "moving_pose": True})
+    if override:
+        lib = MovementClassifier(**{**lib.get_params(), **override})
+    t0 = time.perf_counter()
     lib.fit(windows, labels)
-    probe, _ = synthetic_dataset(LIBRARY_MOVEMENTS, 3, rng=7)
+    fit_s = time.perf_counter() - t0
+    probe, _ = synthetic_dataset(LIBRARY_MOVEMENTS, 6, rng=7)
+    for w in probe[:5]:  # warm-up
+        lib.classify(w)
     lat = []
-    for w in probe[:20]:
+    for w in probe:
         t = time.perf_counter()
         lib.classify(w)
         lat.append((time.perf_counter() - t) * 1e3)
@@ -165,7 +209,16 @@ def _library_add_class(moving_pose: bool) -> tuple[float, int, float]:
         t0 = time.perf_counter()
         c.add_class("punch", demos)
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), sum(lib.training_size().values()), statistics.median(lat)
+    return _LibraryTimes(
+        moving_pose=lib.moving_pose,
+        codebook=lib.mp_codebook,
+        size=sum(lib.training_size().values()),
+        frames=len(arrays["model_mp_train"]),
+        fit_s=fit_s,
+        classify_ms=statistics.median(lat),
+        p95_ms=float(np.percentile(lat, 95)),
+        add_s=statistics.median(times),
+    )
 
 
 if __name__ == "__main__":

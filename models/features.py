@@ -417,7 +417,17 @@ def subwindow_features(
         raise ValueError(f"n_sub must be >= 0, got {n_sub}")
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must be in (0, 1], got {fraction}")
-    p = normalise_window(window, facing, proportions)
+    return subwindow_features_of(
+        normalise_window(window, facing, proportions), n_sub, fraction, rate_hz
+    )
+
+
+def subwindow_features_of(
+    p: FloatArray, n_sub: int, fraction: float, rate_hz: float = 30.0
+) -> FloatArray:
+    """:func:`subwindow_features` of a window already normalised by
+    :func:`normalise_window` (parameters not checked): a caller that also needs
+    :func:`moving_pose_of` normalises once."""
     rows = [_features(p[sl], rate_hz) for sl in subwindow_slices(len(p), n_sub, fraction)]
     return np.stack(rows)
 
@@ -447,9 +457,14 @@ def moving_pose(
     in their own units; :mod:`models.recognize` weighs them."""
     if not rate_hz > 0:
         raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+    return moving_pose_of(normalise_window(window, facing, proportions), rate_hz)
+
+
+def moving_pose_of(p: FloatArray, rate_hz: float = 30.0) -> FloatArray:
+    """:func:`moving_pose` of a window already normalised by :func:`normalise_window`
+    (``rate_hz`` not checked)."""
     from scipy.ndimage import gaussian_filter1d
 
-    p = normalise_window(window, facing, proportions)
     pos = p[:, list(POS_JOINTS)].reshape(len(p), -1)
     sigma = MP_SMOOTH_S * rate_hz
     if len(pos) > 3 and sigma >= 0.3:

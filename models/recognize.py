@@ -67,6 +67,30 @@ floored at ``STD_FLOOR`` × its block's median, each block of
   windows at 30 Hz) 88–92 ms with it, 4.2 ms without — far over the 5 ms budget, hence
   off by default (``add_class`` stays at 0.4–0.5 s either way).
 
+  *Condensed* (``mp_codebook`` = n > 0): each class's scaled frames are replaced by at
+  most n centres of a mini-batch k-means (sklearn ``MiniBatchKMeans``, seeded by
+  ``random_state``; the raw frames stay stored for refits), in the held-out folds as in
+  the final model; :meth:`add_class` condenses only the taught class and keeps the
+  other codebooks; the distances are then computed in single precision. Measured on
+  MSR Action3D, inner leave-one-subject-out cross-validation over the five training
+  subjects (284 sequences, MSR settings of :mod:`app.evaluate`; member / DBMM): every
+  frame 89.4 / 91.9 %; 128 centres 90.5 / 92.3 %; 64 centres 91.2 / 93.0 %; 32 centres
+  89.4 / 92.3 % (32 and 64 in double and single precision: the same) — the accuracy
+  holds. On Kinder-Gator (information only, not used to choose; 32 centres against
+  every frame, member / DBMM): children leave-one-participant-out 69.6 / 75.4 % (73.7
+  / 75.9), adults 73.2 / 78.1 % (82.1 / 77.7), adults → children 62.1 / 64.3 % (65.6 /
+  67.9) — a class there has thousands of frames, and 32 centres lose some of the
+  member's own accuracy. On the default library (``bench/recognize.py``, one thread, load ≈ 1): 64
+  centres per class (512 in all, double precision) ``classify`` 6.2 ms median,
+  ``add_class`` 1.04 s (it then rescaled every stored frame; now only the taught
+  class's); 32 centres, single precision: ``classify`` 5.4–5.7 ms median (two runs)
+  against 4.1–4.4 ms without the member (the same fitted model with the member switched
+  off: 4.4–4.6 ms), ``add_class`` 0.53–0.61 s against 0.52–0.55 s. The member's own
+  steps take ≈ 0.5 ms (descriptors 0.16 ms, distances and minima 0.35 ms); the window
+  features of the DBMM's three steps already take ≈ 4 ms of the 5 ms budget, so the
+  product default still leaves the member off (:func:`app.library.new_classifier`).
+  With the member the DBMM normalises each window once for both (≈ 0.4 ms saved).
+
 **Feature views.** ``svm_view`` and ``nb_view`` (None: every block; else a list of
 block names of :func:`models.features.feature_blocks`) restrict each base classifier
 to some blocks: the SVM's weights outside its view are zero (its inputs there are
@@ -102,7 +126,12 @@ by leave-one-subject-out cross-validation over the five training subjects only; 
 CV SVM / NB / Moving Pose / DBMM 83.8 / 78.9 / 89.4 / 91.9 %, against 88.0 % for the
 two-member DBMM; the member right on 29 of the 46 sequences the SVM gets wrong, wrong
 on 13 the SVM gets right): test subjects SVM 86.8 %, NB 79.9 %, Moving Pose NN 89.4 %,
-DBMM **91.2 %** — above each member and the published 89.5 %.
+DBMM **91.2 %** — above each member and the published 89.5 % (re-run with this code:
+the same, and the same rejection figures). On Kinder-Gator with the MSR settings
+untouched (every frame kept, nothing tuned there; :mod:`app.evaluate`): DBMM
+leave-one-participant-out children 73.2 → 75.9 %, adults 75.0 → 77.7 %, adults →
+children 60.3 → 67.9 % (member alone 73.7 / 82.1 / 65.6 %) — better, still far from
+90 %; its unknown rule did not gain (false accepts at 90 % known recall 37.9 → 46.9 %).
 
 *Third members tried and not kept* (same inner CV, same SVM / NB views): 1-NN DTW
 (``dtaidistance``) on the body-frame joint trajectories 71.8 % alone, right on 19 of
@@ -169,12 +198,22 @@ tell how alike one person's repetitions are, and later windows of other people w
 answered unknown. After :meth:`add_class` the calibration is kept (the new class gets
 its distance scale).
 
+``mp_novelty=True`` (with ``moving_pose``; off by default) adds a fourth test for the
+DBMM: the Moving Pose member's nearest-frame distance (minus its best class score: the
+mean squared distance of the window's frames to the nearest training frames of the
+closest class), calibrated on the same held-out sources. Measured on MSR Action3D
+(``naomi eval``'s rejection protocol, every frame kept): DBMM false accepts 79.5 →
+79.9 %, ROC AUC 0.820 → 0.808, false accepts at 90 % known recall 66.7 → 71.1 % —
+worse, so not adopted (Kinder-Gator not run).
+
 **Persistence without pickle.** :meth:`MovementClassifier.to_arrays` returns plain
 arrays (training features as float32, labels, groups, mirror flags, the Moving Pose
 member's training frames as float32 with the training row of each, the parameters as
 JSON text, and the fitted model as arrays); :meth:`from_arrays` restores a classifier
 that predicts exactly like the saved one without refitting (loading costs reading the
 arrays: 20 MB for 1600 training windows) and that can learn further classes.
+``FORMAT_VERSION`` 5: the unknown rule's arrays have a fourth column (the frame-distance
+test); ``mp_codebook`` is a parameter (the centres are ``model_mp_train``).
 ``np.savez`` / ``np.load(..., allow_pickle=False)`` store them; :meth:`save` and
 :meth:`load` do that.
 """
@@ -199,9 +238,10 @@ from models.features import (
     feature_blocks,
     feature_size,
     moving_pose,
+    moving_pose_of,
     moving_pose_size,
     normalise_window,
-    subwindow_features,
+    subwindow_features_of,
     subwindow_slices,
     window_features,
 )
@@ -213,7 +253,7 @@ MirrorMode = Literal["none", "one_armed", "all"]
 IntArray = NDArray[np.int64]
 
 #: Version of the :meth:`MovementClassifier.to_arrays` layout.
-FORMAT_VERSION: Final[int] = 4
+FORMAT_VERSION: Final[int] = 5
 #: Fewest calibration sources for a data-driven rejection threshold.
 MIN_CALIBRATION: Final[int] = 5
 #: Floor of a feature's spread, as a fraction of its block's median spread.
@@ -237,7 +277,7 @@ DEFAULT_THRESHOLD: Final[float] = 2.0
 NORM_QUANTILE: Final[float] = 0.9
 #: Smallest spread of each test's normalisation (distance, doubt, density): when the
 #: held-out values hardly vary, slightly unusual windows must not look novel.
-SPREAD_FLOOR: Final[FloatArray] = np.array([0.25, MIN_DOUBT, 1.0])
+SPREAD_FLOOR: Final[FloatArray] = np.array([0.25, MIN_DOUBT, 1.0, 1e-9])
 #: Weights of the velocity and acceleration parts of the Moving Pose descriptor (each
 #: part first divided by its mean absolute value over the training frames; the pose
 #: part has weight 1), chosen by inner cross-validation on MSR Action3D (module
@@ -288,8 +328,10 @@ class _Model:
     # unknown rule, per method (rows: svm, nb, dbmm) and test (columns: distance, doubt,
     # density): test value → (value − loc) / spread (spread inf: test off); the novelty
     # is the largest of them, unknown above ``nov_threshold``
-    nov_loc: FloatArray = field(default_factory=lambda: np.zeros((3, 3)))
-    nov_spread: FloatArray = field(default_factory=lambda: np.array([[1.0, np.inf, np.inf]] * 3))
+    nov_loc: FloatArray = field(default_factory=lambda: np.zeros((3, 4)))
+    nov_spread: FloatArray = field(
+        default_factory=lambda: np.array([[1.0, np.inf, np.inf, np.inf]] * 3)
+    )
     nov_threshold: FloatArray = field(default_factory=lambda: np.full(3, DEFAULT_THRESHOLD))
     temperature_svm: float = 1.0
     temperature_nb: float = 1.0
@@ -465,6 +507,8 @@ class MovementClassifier:
         svm_view: Sequence[str] | None = None,
         nb_view: Sequence[str] | None = None,
         moving_pose: bool = False,
+        mp_codebook: int = 0,
+        mp_novelty: bool = False,
     ) -> None:
         if method not in ("dbmm", "svm", "nb"):
             raise ValueError(f"method must be 'dbmm', 'svm' or 'nb', got {method!r}")
@@ -490,6 +534,8 @@ class MovementClassifier:
             raise ValueError(f"n_components must be >= 1, got {n_components}")
         if not 0.0 <= nb_pooling <= 1.0:
             raise ValueError(f"nb_pooling must be in [0, 1], got {nb_pooling}")
+        if mp_codebook < 0:
+            raise ValueError(f"mp_codebook must be >= 0 (0: every frame), got {mp_codebook}")
         views = [_check_view(v, name) for v, name in ((svm_view, "svm_view"), (nb_view, "nb_view"))]
         self.method: Method = method
         self.random_state = int(random_state)
@@ -510,6 +556,8 @@ class MovementClassifier:
         self.svm_view: tuple[str, ...] | None = views[0]
         self.nb_view: tuple[str, ...] | None = views[1]
         self.moving_pose = bool(moving_pose)
+        self.mp_codebook = int(mp_codebook)
+        self.mp_novelty = bool(mp_novelty)
         self.classes_: list[str] = []
         # training data: one row per training window (sources and their variants)
         self._X = np.empty((0, feature_size()))
@@ -547,6 +595,8 @@ class MovementClassifier:
             "svm_view": None if self.svm_view is None else list(self.svm_view),
             "nb_view": None if self.nb_view is None else list(self.nb_view),
             "moving_pose": self.moving_pose,
+            "mp_codebook": self.mp_codebook,
+            "mp_novelty": self.mp_novelty,
         }
 
     # ------------------------------------------------------------------ training
@@ -793,7 +843,14 @@ class MovementClassifier:
             else:
                 old = self._model
                 reuse = self._reusable_svms(old, classes, changed, grown or set())
-                model = self._fit_models(self._X, y, k, base=old, reuse=reuse)
+                # the Moving Pose frames of a class that gained no demonstrations are
+                # unchanged: its codebook is kept (new class index → old class index)
+                same = {
+                    classes.index(name): i_old
+                    for i_old, name in enumerate(self.classes_)
+                    if name in classes and name not in (grown or set())
+                }
+                model = self._fit_models(self._X, y, k, base=old, reuse=reuse, mp_same=same)
                 model.temperature_svm = old.temperature_svm
                 model.temperature_nb = old.temperature_nb
                 model.temperature_mp = old.temperature_mp
@@ -943,6 +1000,7 @@ class MovementClassifier:
         reuse: Mapping[int, tuple[FloatArray, float, bool]] | None = None,
         *,
         rows: IntArray | None = None,
+        mp_same: Mapping[int, int] | None = None,
     ) -> _Model:
         """Fit every model on (X, y); with ``base``, keep its scaler and PCA basis and
         the ``reuse``d binary SVMs (class index → (coef, intercept)). ``rows``: which
@@ -1003,7 +1061,7 @@ class MovementClassifier:
         var = (1.0 - self.nb_pooling) * var + self.nb_pooling * pooled[None]
         var = var + 1e-9 * max(float(U.var(axis=0).max()), 1e-12)  # GaussianNB's var_smoothing
         prior = np.bincount(y, minlength=k) / n
-        mp_inv, mp_train, mp_class = self._fit_moving_pose(y, base, rows)
+        mp_inv, mp_train, mp_class = self._fit_moving_pose(y, base, rows, mp_same)
         mp_sq = (mp_train**2).sum(axis=1)
         n_members = 3 if self.moving_pose else 2
         return _Model(
@@ -1034,12 +1092,19 @@ class MovementClassifier:
         )
 
     def _fit_moving_pose(
-        self, y: IntArray, base: _Model | None, rows: IntArray | None
+        self,
+        y: IntArray,
+        base: _Model | None,
+        rows: IntArray | None,
+        same: Mapping[int, int] | None = None,
     ) -> tuple[FloatArray, FloatArray, IntArray]:
         """The Moving Pose member: the scaled descriptors of the frames of the training
-        ``rows`` (labelled ``y``), sorted by class. Each part (pose, velocity,
-        acceleration) is divided by its mean absolute value (the pose's about its mean)
-        over these frames, or ``base``'s scaling is kept."""
+        ``rows`` (labelled ``y``), sorted by class — with ``mp_codebook``, each class's
+        frames condensed to at most that many k-means centres. Each part (pose,
+        velocity, acceleration) is divided by its mean absolute value (the pose's about
+        its mean) over these frames, or ``base``'s scaling is kept; ``same`` (class
+        index → ``base``'s class index): classes whose frames did not change, whose
+        codebook ``base`` already holds."""
         p = moving_pose_size()
         if not self.moving_pose:
             return np.zeros(p), np.empty((0, p)), np.empty(0, dtype=np.int64)
@@ -1050,8 +1115,15 @@ class MovementClassifier:
         else:
             local[rows] = np.arange(len(rows))
         keep = local[self._F_row] >= 0
+        cls_all = np.full(len(self._F_row), -1, dtype=np.int64)
+        cls_all[keep] = y[local[self._F_row[keep]]]
+        kept: Mapping[int, int] = {}
+        if self.mp_codebook and base is not None and same:
+            # classes whose codebook base holds: their frames need not be scaled again
+            kept = same
+            keep &= ~np.isin(cls_all, np.fromiter(same, dtype=np.int64))
         F = self._F[keep]
-        cls = y[local[self._F_row[keep]]]
+        cls = cls_all[keep]
         if base is not None:
             inv = base.mp_inv
         else:
@@ -1068,7 +1140,38 @@ class MovementClassifier:
                 ):
                     inv[i * third : (i + 1) * third] = weight / max(float(part), 1e-9)
         order = np.argsort(cls, kind="stable")
-        return inv, np.asarray(F[order] * inv), cls[order].astype(np.int64)
+        train, label = np.asarray(F[order] * inv), cls[order].astype(np.int64)
+        if self.mp_codebook == 0:
+            return inv, train, label
+        books: list[FloatArray] = []
+        labels: list[IntArray] = []
+        for c in np.union1d(label, np.fromiter(kept, dtype=np.int64)):
+            old = kept.get(int(c))
+            if old is not None and base is not None:
+                centres = base.mp_train[base.mp_class == old]
+            else:
+                centres = self._codebook(train[label == c], int(c))
+            books.append(centres)
+            labels.append(np.full(len(centres), c, dtype=np.int64))
+        if not books:
+            return inv, np.empty((0, p)), np.empty(0, dtype=np.int64)
+        return inv, np.vstack(books), np.concatenate(labels)
+
+    def _codebook(self, frames: FloatArray, c: int) -> FloatArray:
+        """At most ``mp_codebook`` representatives of one class's scaled frames: the
+        centres of a mini-batch k-means (every frame when there are no more)."""
+        if len(frames) <= self.mp_codebook:
+            return frames
+        from sklearn.cluster import MiniBatchKMeans
+
+        km = MiniBatchKMeans(
+            n_clusters=self.mp_codebook,
+            random_state=self.random_state + c,
+            n_init=1,
+            batch_size=1024,
+            max_no_improvement=5,
+        ).fit(frames)
+        return np.asarray(km.cluster_centers_, dtype=np.float64)
 
     def _folds(self, y: IntArray) -> list[tuple[IntArray, IntArray]]:
         """Held-out folds over source groups (variants stay with their source)."""
@@ -1119,7 +1222,12 @@ class MovementClassifier:
                 mps = np.full((len(test), k), -np.inf)
                 mps[:, present] = np.stack(
                     [
-                        self._mp_scores(sub, self._F[self._F_row == r] * sub.mp_inv, 0)[-1]
+                        self._mp_scores(
+                            sub,
+                            self._F[self._F_row == r] * sub.mp_inv,
+                            0,
+                            single=self.mp_codebook > 0,
+                        )[-1]
                         for r in test
                     ]
                 )
@@ -1176,6 +1284,8 @@ class MovementClassifier:
         mix = np.einsum("m,mnk->nk", model.weights, np.stack(members))
         held_rows = np.concatenate(held_parts)
         density = -np.concatenate(dens_parts)
+        # the Moving Pose member's nearest-frame distance: minus its best class score
+        frame_dist = -np.vstack(mp_parts).max(axis=1) if self.moving_pose else density * np.nan
         for m, p in enumerate((p_svm, p_nb, mix)):
             pred = p.argmax(axis=1)
             dist = np.array(
@@ -1184,12 +1294,15 @@ class MovementClassifier:
                     for i, c, train_rows in zip(held_rows, pred, train_parts, strict=True)
                 ]
             )
-            values = np.stack([dist, 1.0 - p.max(axis=1), density], axis=1)
-            loc = np.median(values, axis=0)
-            spread = np.quantile(values, NORM_QUANTILE, axis=0) - loc
+            values = np.stack([dist, 1.0 - p.max(axis=1), density, frame_dist], axis=1)
+            on = np.ones(values.shape[1], dtype=bool)
+            # the frame-distance test only for the DBMM, which runs the member
+            on[3] = self.mp_novelty and self.moving_pose and m == _METHODS.index("dbmm")
+            loc = np.where(on, np.median(values, axis=0), 0.0)
+            spread = np.where(on, np.quantile(values, NORM_QUANTILE, axis=0) - loc, np.inf)
             model.nov_loc[m] = loc
             model.nov_spread[m] = np.maximum(spread, SPREAD_FLOOR)
-            z = ((values - loc) / model.nov_spread[m]).max(axis=1)
+            z = ((values[:, on] - loc[on]) / model.nov_spread[m][on]).max(axis=1)
             model.nov_threshold[m] = float(np.quantile(z, self.known_recall))
 
     @staticmethod
@@ -1258,13 +1371,17 @@ class MovementClassifier:
         return np.asarray(ll + model.nb_logprior)
 
     @staticmethod
-    def _mp_scores(model: _Model, D: FloatArray, n_sub: int, fraction: float = 1.0) -> FloatArray:
+    def _mp_scores(
+        model: _Model, D: FloatArray, n_sub: int, fraction: float = 1.0, single: bool = False
+    ) -> FloatArray:
         """Moving Pose member's scores (n_sub + 1, K) of a window's scaled per-frame
         descriptors ``D`` (T, P), one row per DBMM step (:func:`subwindow_slices`, the
         whole window last): for every class, minus the mean over the step's frames of
         the squared distance to the nearest training frame of the class (-inf for a
         class without frames). Naive-Bayes nearest neighbour (Boiman et al., CVPR 2008)
-        on Moving Pose frames: non-parametric, it sees each instant of the motion."""
+        on Moving Pose frames: non-parametric, it sees each instant of the motion.
+        ``single``: the distances in single precision (half the time of the product;
+        used with ``mp_codebook``)."""
         k = len(model.svm_intercept)
         steps = subwindow_slices(len(D), n_sub, fraction)
         counts = np.bincount(model.mp_class, minlength=k)
@@ -1272,17 +1389,29 @@ class MovementClassifier:
         out = np.full((len(steps), k), -np.inf)
         if present.size == 0 or len(D) == 0:
             return out
-        d2 = (D**2).sum(axis=1)[:, None] + model.mp_sq[None, :] - 2.0 * D @ model.mp_train.T
+        if single:
+            D32 = D.astype(np.float32)
+            d2 = (
+                (D32**2).sum(axis=1)[:, None]
+                + model.mp_sq.astype(np.float32)[None, :]
+                - 2.0 * (D32 @ model.mp_train.astype(np.float32).T)
+            )
+        else:
+            d2 = (D**2).sum(axis=1)[:, None] + model.mp_sq[None, :] - 2.0 * D @ model.mp_train.T
         starts = (np.cumsum(counts) - counts)[present]
         nearest = np.maximum(np.minimum.reduceat(d2, starts, axis=1), 0.0)  # (T, present)
         for i, sl in enumerate(steps):
             out[i, present] = -nearest[sl].mean(axis=0)
         return out
 
+    def _mp_window_scores(self, model: _Model, window: FloatArray, n_sub: int) -> FloatArray:
+        """The Moving Pose member's scores (n_sub + 1, K) of a window at each DBMM step."""
+        D = moving_pose(window, self.rate_hz, self.facing, self.proportions) * model.mp_inv
+        return self._mp_scores(model, D, n_sub, self.sub_fraction, self.mp_codebook > 0)
+
     def _mp_probs(self, model: _Model, window: FloatArray, n_sub: int) -> FloatArray:
         """The Moving Pose member's posterior (n_sub + 1, K) at each DBMM step."""
-        D = moving_pose(window, self.rate_hz, self.facing, self.proportions) * model.mp_inv
-        return _softmax(self._mp_scores(model, D, n_sub, self.sub_fraction) * model.temperature_mp)
+        return _softmax(self._mp_window_scores(model, window, n_sub) * model.temperature_mp)
 
     def _base_probs(self, model: _Model, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         p_svm = _softmax(self._svm_decision(model, X) * model.temperature_svm)
@@ -1291,37 +1420,42 @@ class MovementClassifier:
 
     def _window_proba(
         self, model: _Model, window: FloatArray
-    ) -> tuple[FloatArray, FloatArray, float]:
+    ) -> tuple[FloatArray, FloatArray, float, float]:
         """(posterior (K,), full-window features (D,), 1 − max of the full-window
-        posterior the confidence test is calibrated on) of one window."""
+        posterior the confidence test is calibrated on, the Moving Pose member's
+        nearest-frame distance — minus its best full-window class score, NaN without
+        the member) of one window."""
         if self.method == "dbmm":
-            F = subwindow_features(
-                window,
-                self.n_sub,
-                self.sub_fraction,
-                self.rate_hz,
-                facing=self.facing,
-                proportions=self.proportions,
-            )
+            # normalised once for the window features and the Moving Pose descriptors
+            p = normalise_window(window, self.facing, self.proportions)
+            F = subwindow_features_of(p, self.n_sub, self.sub_fraction, self.rate_hz)
             members = list(self._base_probs(model, F))
+            frame_dist = float("nan")
             if self.moving_pose:
-                members.append(self._mp_probs(model, window, self.n_sub))
+                D = moving_pose_of(p, self.rate_hz) * model.mp_inv
+                scores = self._mp_scores(
+                    model, D, self.n_sub, self.sub_fraction, self.mp_codebook > 0
+                )
+                frame_dist = -float(scores[-1].max())
+                members.append(_softmax(scores * model.temperature_mp))
             steps = np.stack(members, axis=1)  # (S, N, K)
             res = dbmm(steps, model.weights, self.smoothing, self.dynamic_weights)
             mix = model.weights @ steps[-1]
-            return res.posterior, F[-1], 1.0 - float(mix.max())
+            return res.posterior, F[-1], 1.0 - float(mix.max()), frame_dist
         x = window_features(window, self.rate_hz, self.facing, self.proportions)[None]
         p_svm, p_nb = self._base_probs(model, x)
         post = p_svm[0] if self.method == "svm" else p_nb[0]
-        return post, x[0], 1.0 - float(post.max())
+        return post, x[0], 1.0 - float(post.max()), float("nan")
 
-    def _novelty(self, model: _Model, x: FloatArray, c: int, doubt: float) -> float:
+    def _novelty(
+        self, model: _Model, x: FloatArray, c: int, doubt: float, frame_dist: float
+    ) -> float:
         """The unknown rule's score of one window: 1 + (largest normalised test value −
         its calibrated threshold); above 1: unknown."""
         m = _METHODS.index(self.method)
         e = ((x - model.mean) * model.inv) @ model.emb_proj + model.emb_offset
         density = -float((self._nb_loglik(model, x[None])[0] - model.nb_logprior).max())
-        values = np.array([self._nearest(model, e, c), doubt, density])
+        values = np.array([self._nearest(model, e, c), doubt, density, frame_dist])
         spread = model.nov_spread[m]
         on = np.isfinite(spread)
         z = float(((values[on] - model.nov_loc[m][on]) / spread[on]).max())
@@ -1333,10 +1467,10 @@ class MovementClassifier:
         out = []
         for i, w in enumerate(ws):
             try:
-                post, x, doubt = self._window_proba(model, w)
+                post, x, doubt, frame_dist = self._window_proba(model, w)
             except ValueError as err:
                 raise ValueError(f"windows[{i}]: {err}") from err
-            out.append((post, self._novelty(model, x, int(np.argmax(post)), doubt)))
+            out.append((post, self._novelty(model, x, int(np.argmax(post)), doubt, frame_dist)))
         return out
 
     def predict_proba(self, windows: Sequence[FloatArray]) -> FloatArray:
@@ -1374,14 +1508,19 @@ class MovementClassifier:
     def thresholds_(self) -> dict[str, float]:
         """The calibrated unknown rule of this method: for each test (``distance``:
         nearest training window of the class / class scale; ``doubt``: 1 − max posterior
-        on the whole window; ``density``: − largest NB class log-density) the
-        value at which it alone makes a window unknown (inf: test off)."""
+        on the whole window; ``density``: − largest NB class log-density; with
+        ``mp_novelty``, ``frame_distance``: the Moving Pose member's mean nearest-frame
+        squared distance to its best class) the value at which it alone makes a window
+        unknown (inf: test off)."""
         model = self._fitted()
         m = _METHODS.index(self.method)
         t = float(model.nov_threshold[m])
+        names = ["distance", "doubt", "density"]
+        if self.mp_novelty and self.moving_pose:
+            names.append("frame_distance")
         return {
             name: float(model.nov_loc[m, i] + t * model.nov_spread[m, i])
-            for i, name in enumerate(("distance", "doubt", "density"))
+            for i, name in enumerate(names)
         }
 
     @property

@@ -13,16 +13,7 @@ from models.body import N_JOINTS
 from models.features import moving_pose, moving_pose_size, subwindow_slices
 from models.recognize import FORMAT_VERSION, MovementClassifier
 from tests.test_features import MOVES, synthetic_window
-
-
-def _data(moves: tuple[str, ...], n: int, seed: int) -> tuple[list[np.ndarray], list[str]]:
-    rng = np.random.default_rng(seed)
-    windows, labels = [], []
-    for m in moves:
-        for _ in range(n):
-            windows.append(synthetic_window(m, rng))
-            labels.append(m)
-    return windows, labels
+from tests.test_recognize import _data
 
 
 @pytest.fixture(scope="module")
@@ -185,3 +176,51 @@ def test_bad_input_raises_value_error(clf: MovementClassifier) -> None:
         off.member_proba([synthetic_window("wave_right", np.random.default_rng(0))], "moving_pose")
     with pytest.raises(ValueError, match="T, 15, 3"):
         clf.add_class("bad", [np.zeros((4, 3))])
+
+
+def test_codebook_condenses_each_class_and_add_class_keeps_the_others() -> None:
+    """``mp_codebook``: each class's frames become at most that many k-means centres
+    (the raw frames stay stored for refits); teaching a class condenses only its own
+    frames, the other classes' codebooks are kept as they were."""
+    windows, labels = _data(("wave_right", "clap", "raise_both"), 4, seed=8)
+    clf = MovementClassifier(
+        "dbmm", random_state=0, n_augment=1, cv_folds=2, moving_pose=True, mp_codebook=16
+    ).fit(windows, labels)
+    arrays = clf.to_arrays()
+    counts = np.bincount(np.asarray(arrays["model_mp_class"]))
+    assert counts.tolist() == [16, 16, 16]
+    assert len(arrays["F"]) == sum(len(w) for w in windows)  # every frame still kept
+    assert json.loads(str(arrays["params"]))["mp_codebook"] == 16
+    before = {
+        c: clf._fitted().mp_train[clf._fitted().mp_class == i] for i, c in enumerate(clf.classes_)
+    }
+    rng = np.random.default_rng(12)
+    demos = [synthetic_window("circle_right", rng) for _ in range(3)]
+    later = [synthetic_window("circle_right", rng) for _ in range(6)]
+    clf.add_class("circle_right", demos)
+    model = clf._fitted()
+    for i, c in enumerate(clf.classes_):
+        if c in before:
+            assert np.array_equal(model.mp_train[model.mp_class == i], before[c]), c
+    assert int((model.mp_class == clf.classes_.index("circle_right")).sum()) == 16
+    mp = clf.member_proba(later, "moving_pose")
+    assert sum(clf.classes_[i] == "circle_right" for i in mp.argmax(axis=1)) >= 5
+    back = MovementClassifier.from_arrays(clf.to_arrays())
+    assert back.mp_codebook == 16
+    assert np.array_equal(back.predict_proba(later), clf.predict_proba(later))
+    assert np.array_equal(back.novelty(later), clf.novelty(later))
+    with pytest.raises(ValueError, match="mp_codebook"):
+        MovementClassifier(mp_codebook=-1)
+
+
+def test_frame_distance_novelty_test_is_calibrated_when_on(
+    train: tuple[list[np.ndarray], list[str]],
+) -> None:
+    clf = MovementClassifier(
+        "dbmm", random_state=0, n_augment=1, cv_folds=2, moving_pose=True, mp_novelty=True
+    ).fit(*train)
+    t = clf.thresholds_
+    assert set(t) == {"distance", "doubt", "density", "frame_distance"}
+    assert 0.0 < t["frame_distance"] < np.inf
+    # the other methods do not run the member: no frame-distance test for them
+    assert np.isinf(clf.with_method("svm")._fitted().nov_spread[0, 3])
