@@ -188,15 +188,23 @@ class MovementLibrary:
         self._warm_up()
 
     def _warm_up(self) -> None:
-        """Compute every stored movement's motion and classify one still window now,
-        so that the first answer after start does not pay for them (about 10 ms a
-        motion; first calls also load code and fill caches). A movement whose motion
-        cannot be made is logged and left for :meth:`motion` to report when asked."""
+        """Compute every stored movement's motion, generalise two small synthetic
+        demonstrations and classify one still window now, so that the first answer and
+        the first lesson after start do not pay for them (about 10 ms a motion, 0.9 s
+        the first generalisation; first calls also load code and fill caches). A
+        movement whose motion cannot be made is logged and left for :meth:`motion` to
+        report when asked."""
         for name in self.names():
             try:
                 self.motion(name)
             except Exception as err:
                 log.warning("movement %r: its motion cannot be made (%s)", name, err)
+        # the first generalisation in a process takes ~0.9 s (loading its libraries),
+        # the next ones ~15 ms: pay it here, not after a child's last "stop"
+        wave = np.sin(np.linspace(0.0, 2.0 * np.pi, 60))[:, None] * np.linspace(0.05, 0.1, 6)
+        rng = np.random.default_rng(0)
+        demos = [wave + 0.005 * rng.standard_normal(wave.shape) for _ in range(2)]
+        generalize(demos, rate_hz=CLASSIFIER_RATE_HZ, random_state=0)
         if self._classifier is not None and self._classifier.classes_:
             from models.features import NEUTRAL_POSE
 
