@@ -204,13 +204,16 @@ class MovementLibrary:
         wave = np.sin(np.linspace(0.0, 2.0 * np.pi, 60))[:, None] * np.linspace(0.05, 0.1, 6)
         rng = np.random.default_rng(0)
         demos = [wave + 0.005 * rng.standard_normal(wave.shape) for _ in range(2)]
-        generalize(demos, rate_hz=CLASSIFIER_RATE_HZ, random_state=0)
-        if self._classifier is not None and self._classifier.classes_:
-            from models.features import NEUTRAL_POSE
+        try:  # a warm-up that fails only costs the first call its speed
+            generalize(demos, rate_hz=CLASSIFIER_RATE_HZ, random_state=0)
+            if self._classifier is not None and self._classifier.classes_:
+                from models.features import NEUTRAL_POSE
 
-            still = np.repeat(NEUTRAL_POSE[None] * 0.35, int(2 * CLASSIFIER_RATE_HZ), axis=0)
-            times = np.arange(len(still)) / CLASSIFIER_RATE_HZ
-            self.classify(still, times)
+                n = int(2 * CLASSIFIER_RATE_HZ)
+                still = np.repeat(NEUTRAL_POSE[None] * 0.35, n, axis=0)
+                self.classify(still, np.arange(n) / CLASSIFIER_RATE_HZ)
+        except Exception:
+            log.warning("warm-up failed; the first answer will be slower", exc_info=True)
 
     def _cache_path(self) -> Path:
         return self.cfg.resolve(self.cfg.library.cache)
