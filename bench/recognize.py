@@ -117,13 +117,7 @@ def main() -> None:
     )
     clf.fit(train_w, train_y, groups=train_g)
     fit_s = time.perf_counter() - t0
-    for w in test_w[:5]:  # warm-up
-        clf.classify(w)
-    lat = []
-    for w in test_w:
-        t = time.perf_counter()
-        clf.classify(w)
-        lat.append((time.perf_counter() - t) * 1e3)
+    lat = _classify_ms(clf, test_w)
     acc = {}
     for m in ("dbmm", "svm", "nb"):
         c = clf if m == "dbmm" else clf.with_method(m)
@@ -194,13 +188,7 @@ def _library(override: dict[str, object] | None) -> _LibraryTimes:
     lib.fit(windows, labels)
     fit_s = time.perf_counter() - t0
     probe, _ = synthetic_dataset(LIBRARY_MOVEMENTS, 6, rng=7)
-    for w in probe[:5]:  # warm-up
-        lib.classify(w)
-    lat = []
-    for w in probe:
-        t = time.perf_counter()
-        lib.classify(w)
-        lat.append((time.perf_counter() - t) * 1e3)
+    lat = _classify_ms(lib, probe)
     demos, _ = synthetic_dataset(["punch"], 3, rng=5)
     arrays = lib.to_arrays()
     times = []
@@ -219,6 +207,18 @@ def _library(override: dict[str, object] | None) -> _LibraryTimes:
         p95_ms=float(np.percentile(lat, 95)),
         add_s=statistics.median(times),
     )
+
+
+def _classify_ms(clf: MovementClassifier, windows: list[np.ndarray]) -> list[float]:
+    """Milliseconds to classify each window (after classifying the first five once)."""
+    for w in windows[:5]:  # warm-up
+        clf.classify(w)
+    lat = []
+    for w in windows:
+        t = time.perf_counter()
+        clf.classify(w)
+        lat.append((time.perf_counter() - t) * 1e3)
+    return lat
 
 
 if __name__ == "__main__":
