@@ -379,6 +379,8 @@ class Interaction:
             old = self._name_target
             new = self.library.rename(old, name)
             self._name_target = new
+            if self._to_play == old:  # playing it now: its reproduction gets the new name
+                self._to_play = new
             self._asked_name = False
             self.say("named", movement=_display(new))
             self.emitter.event("named", movement=new, previous=old)

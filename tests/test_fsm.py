@@ -199,6 +199,24 @@ def test_name_after_learning_renames_within_the_window_only() -> None:
     assert "skip" not in r.library.known
 
 
+def test_name_given_while_the_new_movement_plays_names_its_reproduction() -> None:
+    """Learning finished before the name came: the movement plays under its default
+    name, is renamed meanwhile, and its reproduction is reported under the new name."""
+    r = rig(demos_to_learn=1)
+    to_imitate(r)
+    r.hear("learn this movement")
+    r.hear("start")
+    r.frames(1.0)
+    r.hear("stop")
+    assert r.state == "reproduce"
+    default = r.library.learned[0][0]
+    r.hear("call it hop")
+    finish_motion(r)
+    reproduced = [e for e in r.emitter.events if e["kind"] == "reproduced"][-1]
+    assert reproduced["movement"] == "hop" and default != "hop"
+    assert r.state == "imitate"
+
+
 def test_bare_name_answers_the_question() -> None:
     r = rig(demos_to_learn=1)
     to_imitate(r)
