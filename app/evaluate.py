@@ -28,6 +28,13 @@ Reported: the share of unknown movements falsely accepted and of known ones wron
 rejected at the calibrated operating point, the ROC AUC of the novelty score, and the
 false-accept rate at 90 % known recall read off the ROC curve.
 
+**Learning curve** (Kinder-Gator, ``--curve``, :func:`learning_curve_kinder_gator`): the
+children's accuracy when trained on 3, 7 and 11 randomly drawn other participants (two
+draws per child) and on all of them — how much more data would help.
+
+Reported per kind of unknown movement as well: its acceptance rate and the ROC AUC of
+the novelty score against the known movements.
+
 Everything is deterministic (``random_state``). Progress goes to stderr.
 
 **Measured** (``naomi eval``, this code, 2 shared cores; before → after the held-out
@@ -75,6 +82,24 @@ unknown rule, NB variance pooling and the inner-CV settings ``MSR_C`` /
   at 90 % known recall 46.9 % (was 37.9 %): no better at rejection (why not examined).
   The "was" figures are the measurement above, not re-run; SVM and NB, which the
   member does not touch, came out identical.
+- Kinder-Gator, the same run without leave-one-participant-out (``--no-lopo``, 15 min)
+  after the DBMM's sub-windows came to share the whole window's per-frame work
+  (:mod:`models.features`): adults → children the same (53.6 / 56.2 / 65.6 / 67.9 %),
+  unknown movements the same (DBMM false accepts 17.1 %, wrong rejections 36.3 %, AUC
+  0.830), now by kind: full-body motions AUC 0.898 (5.4 % accepted), held-out
+  upper-body classes AUC 0.645 (48.7 % accepted; SVM 0.661, NB 0.647). The new
+  upper-body movements are other arm movements much like the known ones; the novelty
+  score hardly tells them apart, whatever the threshold. MSR Action3D re-run: all
+  figures as above.
+- Learning curve (``--curve``, 19 min, the product's two-member DBMM as in the
+  measurement without the member above): children trained on 3 / 7 / 11 / all 15 other
+  participants: DBMM 53.6 / 63.8 / 71.4 / 73.2 % (SVM 51.8 / 61.8 / 68.3 / 70.5 %, NB
+  54.5 / 62.7 / 68.1 / 66.5 %). The gain per added participant shrinks (+2.6 points per
+  participant from 3 to 7, +1.9 from 7 to 11, +0.45 from 11 to 15). A logarithmic fit
+  through the four points, 39.7 + 12.7 · ln k, reaches 90 % at about 53 participants,
+  and the last step is already under half that fit's slope there — the whole
+  Kinder-Gator has 20 participants. With these methods, 90 % on children needs far
+  more people than the dataset holds.
 """
 
 from __future__ import annotations
@@ -84,7 +109,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Final, TextIO
+from typing import Any, Final, TextIO
 
 import numpy as np
 from numpy.typing import NDArray
@@ -227,6 +252,11 @@ KG_UNKNOWN_MOTIONS: Final[tuple[str, ...]] = (
 )
 #: Augmented variants per Kinder-Gator training trial (each is also mirrored).
 KG_AUGMENT: Final[int] = 2
+#: Numbers of training participants of the Kinder-Gator learning curve (besides all
+#: the other participants).
+KG_CURVE_SIZES: Final[tuple[int, ...]] = (3, 7, 11)
+#: Random draws of the training participants per child and size of the curve.
+KG_CURVE_REPEATS: Final[int] = 2
 #: Known recall at which the false-accept rate is read off the ROC curve.
 ROC_RECALL: Final[float] = 0.90
 #: Number of class groups held out in turn for the rejection evaluation.
@@ -307,6 +337,7 @@ class RejectionResult:
     fa_at_recall: float
     by_kind: dict[str, tuple[float, int]]
     known_accuracy_accepted: float
+    auc_by_kind: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -318,12 +349,25 @@ class Section:
     notes: list[str] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class CurvePoint:
+    """One point of a learning curve: the closed-set accuracy of each method on the
+    children's trials when trained on ``n_participants`` other participants (``n``
+    test windows over every child and draw)."""
+
+    n_participants: int
+    n: int
+    accuracy: dict[str, float]
+
+
 @dataclass
 class Report:
     dataset: str
     sections: list[Section] = field(default_factory=list)
     rejection: list[RejectionResult] = field(default_factory=list)
     rejection_notes: list[str] = field(default_factory=list)
+    curve: list[CurvePoint] = field(default_factory=list)
+    curve_notes: list[str] = field(default_factory=list)
     seconds: float = 0.0
 
 
@@ -383,6 +427,42 @@ def _predict_all(
 def _result_names(preds: dict[str, list[str]]) -> list[str]:
     """The reported results in order: SVM, NB, the Moving Pose NN (when on), DBMM."""
     return [m for m in ("svm", "nb", MOVING_POSE_RESULT, "dbmm") if m in preds]
+
+
+#: One fit-and-test job: the classifier's keyword arguments, training and test items.
+_Job = tuple[dict[str, Any], list["_Item"], list["_Item"]]
+
+
+def _fit_and_predict(job: _Job) -> dict[str, list[str]]:
+    """Train a classifier on the job's training items and predict its test items (every
+    method; a top-level function, so that a worker process can run it)."""
+    params, train, test = job
+    clf = MovementClassifier(**params).fit(
+        [it.frames for it in train], [it.label for it in train], [it.subject for it in train]
+    )
+    return _predict_all(clf, [it.frames for it in test], _Silent(1), "")
+
+
+def _run_jobs(
+    jobs: Sequence[_Job], n_jobs: int, bar: Progress, messages: Sequence[str]
+) -> list[dict[str, list[str]]]:
+    """The predictions of every job, in order: one after the other (``n_jobs`` 1) or in
+    ``n_jobs`` worker processes (the same results: every fit is seeded). The bar moves
+    by one step per fit plus one per test item as each job ends."""
+    if n_jobs <= 1 or len(jobs) <= 1:
+        out = []
+        for job, msg in zip(jobs, messages, strict=True):
+            out.append(_fit_and_predict(job))
+            bar.step(msg, 1 + len(job[2]))
+        return out
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(min(n_jobs, len(jobs))) as pool:
+        futures = {pool.submit(_fit_and_predict, job): i for i, job in enumerate(jobs)}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            bar.step(messages[i], 1 + len(jobs[i][2]))
+        return [fut.result() for fut in sorted(futures, key=futures.__getitem__)]
 
 
 # --------------------------------------------------------------------------- MSR
@@ -542,6 +622,19 @@ def load_kinder_gator(
     return items, extra
 
 
+def _kg_params(random_state: int, moving_pose: bool, standard: bool = False) -> dict[str, Any]:
+    """The Kinder-Gator classifier's keyword arguments."""
+    return {
+        "method": "dbmm",
+        "random_state": random_state,
+        "rate_hz": KG_RATE_HZ,
+        "mirror": "all",
+        "n_augment": KG_AUGMENT,
+        "proportions": standard,
+        "moving_pose": moving_pose,
+    }
+
+
 def evaluate_kinder_gator(
     root: str | Path,
     *,
@@ -552,10 +645,12 @@ def evaluate_kinder_gator(
     progress: bool = True,
     participants: Sequence[str] | None = None,
     moving_pose: bool = KG_MOVING_POSE,
+    n_jobs: int = 1,
 ) -> Report:
     """Kinder-Gator evaluation (see the module docstring). ``participants``: restrict to
     these participant ids (a quick run); None: all. ``moving_pose``: the DBMM's Moving
-    Pose NN member (:data:`KG_MOVING_POSE`)."""
+    Pose NN member (:data:`KG_MOVING_POSE`). ``n_jobs``: worker processes for the
+    leave-one-participant-out folds (the same results; the other protocols run here)."""
     t0 = time.perf_counter()
     classes = dict(KG_UPPER_BODY)
     if drawing:
@@ -581,29 +676,23 @@ def evaluate_kinder_gator(
     bar: Progress = Progress(n_steps) if progress else _Silent(1)
 
     def make(standard: bool = False) -> MovementClassifier:
-        return MovementClassifier(
-            "dbmm",
-            random_state,
-            rate_hz=KG_RATE_HZ,
-            mirror="all",
-            n_augment=KG_AUGMENT,
-            proportions=standard,
-            moving_pose=moving_pose,
-        )
+        return MovementClassifier(**_kg_params(random_state, moving_pose, standard))
 
     report = Report("kinder-gator")
     if lopo:
         preds: dict[str, dict[int, str]] = {}
-        for person in people:
-            tr = [it for it in items if it.subject != person]
-            te_idx = [i for i, it in enumerate(items) if it.subject == person]
-            clf = make().fit(
-                [it.frames for it in tr], [it.label for it in tr], [it.subject for it in tr]
-            )
-            bar.step(f"leave out participant {person}")
-            p = _predict_all(
-                clf, [items[i].frames for i in te_idx], bar, f"test participant {person}"
-            )
+        folds = [[i for i, it in enumerate(items) if it.subject == p] for p in people]
+        params = _kg_params(random_state, moving_pose)
+        fold_preds = _run_jobs(
+            [
+                (params, [it for it in items if it.subject != p], [items[i] for i in te])
+                for p, te in zip(people, folds, strict=True)
+            ],
+            n_jobs,
+            bar,
+            [f"left out participant {p}" for p in people],
+        )
+        for te_idx, p in zip(folds, fold_preds, strict=True):
             for m, labs in p.items():
                 for i, lab in zip(te_idx, labs, strict=True):
                     preds.setdefault(m, {})[i] = lab
@@ -684,6 +773,76 @@ def _rejection_kg(
     )
 
 
+def learning_curve_kinder_gator(
+    root: str | Path,
+    *,
+    sizes: Sequence[int] = KG_CURVE_SIZES,
+    repeats: int = KG_CURVE_REPEATS,
+    random_state: int = 0,
+    progress: bool = True,
+    participants: Sequence[str] | None = None,
+    moving_pose: bool = False,
+    n_jobs: int = 1,
+) -> tuple[list[CurvePoint], list[str]]:
+    """How the children's accuracy grows with the number of training participants:
+    each child is tested on its upper-body trials after training on ``k`` of the other
+    participants (children and adults) drawn at random (``repeats`` draws, seeded by
+    ``random_state``), for each ``k`` of ``sizes`` below their number, and on all of
+    them (leave-one-participant-out). The classifier is the product default, without
+    the Moving Pose member (``moving_pose``; with it a fit and its predictions cost
+    about four times as much). ``n_jobs``: worker processes (the same results). Returns
+    (points by size, notes)."""
+    classes = dict(KG_UPPER_BODY)
+    items, _ = load_kinder_gator(root, classes)
+    if participants is not None:
+        keep = {str(p) for p in participants}
+        items = [it for it in items if it.subject in keep]
+    people = sorted({it.subject for it in items})
+    kids = sorted({it.subject for it in items if it.group == "child"})
+    if not kids or len(people) < 2:
+        raise ValueError("the learning curve needs children and at least two participants")
+    plan = [(k, r) for k in sorted(set(sizes)) if 0 < k < len(people) - 1 for r in range(repeats)]
+    plan.append((len(people) - 1, 0))
+    params = _kg_params(random_state, moving_pose)
+    jobs: list[_Job] = []
+    sizes_of_jobs, messages = [], []
+    for k, rep in plan:
+        for ci, child in enumerate(kids):
+            others = [q for q in people if q != child]
+            rng = np.random.default_rng([random_state, k, rep, ci])
+            chosen = set(rng.choice(others, size=k, replace=False).tolist())
+            tr = [it for it in items if it.subject in chosen]
+            jobs.append((params, tr, [it for it in items if it.subject == child]))
+            sizes_of_jobs.append(k)
+            messages.append(f"{k} training participants, child {child}")
+    n_steps = sum(1 + len(job[2]) for job in jobs)
+    bar: Progress = Progress(n_steps) if progress else _Silent(1)
+    truth: dict[int, list[str]] = {}
+    preds: dict[int, dict[str, list[str]]] = {}
+    for k, job, out in zip(
+        sizes_of_jobs, jobs, _run_jobs(jobs, n_jobs, bar, messages), strict=True
+    ):
+        truth.setdefault(k, []).extend(it.label for it in job[2])
+        for m, labs in out.items():
+            preds.setdefault(k, {}).setdefault(m, []).extend(labs)
+    points = [
+        CurvePoint(
+            k,
+            len(truth[k]),
+            {m: float(np.mean(np.array(truth[k]) == np.array(p))) for m, p in preds[k].items()},
+        )
+        for k in sorted(truth)
+    ]
+    notes = [
+        f"{len(kids)} children tested on {len(classes)} upper-body classes; trained on k of "
+        f"the {len(people) - 1} other participants (children and adults) drawn at random, "
+        f"{repeats} draws per child and k (one with all of them); DBMM of SVM and NB "
+        + ("with" if moving_pose else "without")
+        + " the Moving Pose member"
+    ]
+    return points, notes
+
+
 # --------------------------------------------------------------------------- rejection
 
 
@@ -738,10 +897,14 @@ def _merge_rejection(runs: list[list[_Run]]) -> list[RejectionResult]:
         fpr, tpr, _ = roc_curve(known.astype(int), -nov)  # positives: known, score: −novelty
         reach = tpr >= ROC_RECALL
         fa_at = float(fpr[np.argmax(reach)]) if reach.any() else 1.0
+        unknown_kinds = sorted(set(kinds.tolist()) - {"known"})
         by_kind = {
-            str(k): (float(acc[kinds == k].mean()), int((kinds == k).sum()))
-            for k in sorted(set(kinds.tolist()) - {"known"})
+            str(k): (float(acc[kinds == k].mean()), int((kinds == k).sum())) for k in unknown_kinds
         }
+        auc_by_kind = {}
+        for k in unknown_kinds:
+            sel = known | (kinds == k)
+            auc_by_kind[str(k)] = float(roc_auc_score((kinds[sel] == k).astype(int), nov[sel]))
         results.append(
             RejectionResult(
                 method=m,
@@ -755,6 +918,7 @@ def _merge_rejection(runs: list[list[_Run]]) -> list[RejectionResult]:
                 known_accuracy_accepted=float(cor[known & acc].mean())
                 if (known & acc).any()
                 else 0.0,
+                auc_by_kind=auc_by_kind,
             )
         )
     return results
@@ -789,11 +953,21 @@ def format_report(report: Report, per_class: bool = True) -> str:
                     row += f" | {c.precision:5.2f} {c.recall:4.2f} {c.f1:4.2f}"
                 row += f" | {sec.results[0].per_class[i].support:3d}"
                 lines.append(row)
+    if report.curve:
+        lines += ["", "== learning curve: children's accuracy against training participants"]
+        lines += [f"   {n}" for n in report.curve_notes]
+        for pt in report.curve:
+            accs = ", ".join(f"{m.upper()} {a:.1%}" for m, a in pt.accuracy.items())
+            lines.append(f"{pt.n_participants:3d} participants: {accs} ({pt.n} windows)")
     if report.rejection:
         lines += ["", "== unknown movements (rejection)"]
         lines += [f"   {n}" for n in report.rejection_notes]
         for rej in report.rejection:
-            kinds = ", ".join(f"{k} {v:.1%} of {n}" for k, (v, n) in rej.by_kind.items())
+            kinds = ", ".join(
+                f"{k} {v:.1%} of {n}"
+                + (f" (AUC {rej.auc_by_kind[k]:.3f})" if k in rej.auc_by_kind else "")
+                for k, (v, n) in rej.by_kind.items()
+            )
             lines.append(
                 f"{rej.method.upper():5s} false accepts {rej.false_accept:.1%} of {rej.n_unknown} "
                 "unknown "

@@ -14,6 +14,7 @@ import pytest
 
 from app import evaluate
 from app.cli import main
+from models.datasets import list_kinder_gator
 
 
 def test_score_counts_and_per_class_table() -> None:
@@ -64,17 +65,17 @@ def test_msr_smoke_run(shared_data: Path) -> None:
         assert r.confusion.sum() == 20 and len(r.classes) == 20
 
 
+def _eval_args(shared_data: Path, dataset: str) -> list[str]:
+    return ["eval", "--dataset", dataset, "--data", str(shared_data / dataset)]
+
+
 def test_cli_eval_quick_with_plot_and_json(
     shared_data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     png, js = tmp_path / "m.png", tmp_path / "m.json"
     code = main(
         [
-            "eval",
-            "--dataset",
-            "msr-action3d",
-            "--data",
-            str(shared_data / "msr-action3d"),
+            *_eval_args(shared_data, "msr-action3d"),
             "--quick",
             "--no-rejection",
             "--quiet",
@@ -125,3 +126,60 @@ def test_rejection_merge_reads_the_roc() -> None:
     assert first.false_reject == 0.0
     assert first.auc == pytest.approx(10 / 12)
     assert first.known_accuracy_accepted == pytest.approx(0.75)
+
+
+def test_rejection_reports_the_auc_of_each_kind_of_unknown() -> None:
+    """Far unknowns are separated from the knowns, near ones only partly: each kind
+    gets its own ROC AUC against the knowns, and the report prints it."""
+    kinds = ["known"] * 4 + ["far", "far", "near", "near"]
+    novelty = np.array([0.1, 0.2, 0.3, 0.4, 2.0, 3.0, 0.25, 0.35])
+    accepted = novelty < 1.0
+    runs = [
+        [
+            evaluate._Run(m, novelty, accepted, np.ones(8, dtype=bool), kinds)
+            for m in evaluate.METHODS
+        ]
+    ]
+    first = evaluate._merge_rejection(runs)[0]
+    assert first.auc_by_kind["far"] == pytest.approx(1.0)
+    assert first.auc_by_kind["near"] == pytest.approx(5 / 8)
+    assert first.by_kind["near"] == (1.0, 2)
+    text = evaluate.format_report(evaluate.Report("demo", rejection=[first]))
+    assert "far 0.0% of 2 (AUC 1.000)" in text and "near 100.0% of 2 (AUC 0.625)" in text
+
+
+def test_kinder_gator_learning_curve_smoke(shared_data: Path) -> None:
+    """Two children and two adults: each child trained on 2 of the 3 others (one draw),
+    then on all 3; every child trial is tested at every size, and two worker processes
+    compute the same curve."""
+    root = shared_data / "kinder-gator"
+    entries = list_kinder_gator(root)
+    kids = sorted({e.participant for e in entries if e.group == "child"})[:2]
+    grown = sorted({e.participant for e in entries if e.group == "adult"})[:2]
+    points, notes = evaluate.learning_curve_kinder_gator(
+        root, sizes=(2, 5), repeats=1, progress=False, participants=kids + grown
+    )
+    in_workers, _ = evaluate.learning_curve_kinder_gator(
+        root, sizes=(2, 5), repeats=1, progress=False, participants=kids + grown, n_jobs=2
+    )
+    assert in_workers == points  # the worker processes give the same results
+    items, _ = evaluate.load_kinder_gator(root, dict(evaluate.KG_UPPER_BODY))
+    n_child_trials = sum(it.subject in kids for it in items)
+    assert [p.n_participants for p in points] == [2, 3]  # 5 is more than there are
+    for p in points:
+        assert p.n == n_child_trials
+        assert set(p.accuracy) == set(evaluate.METHODS)
+        assert all(0.0 <= a <= 1.0 for a in p.accuracy.values())
+    assert "2 children" in notes[0]
+    text = evaluate.format_report(evaluate.Report("kinder-gator", curve=points, curve_notes=notes))
+    assert "learning curve" in text and "  3 participants: SVM" in text
+
+
+def test_cli_curve_is_for_kinder_gator_only(
+    shared_data: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main([*_eval_args(shared_data, "msr-action3d"), "--curve"])
+    assert code == 2
+    assert "--curve is for --dataset kinder-gator" in capsys.readouterr().err
+    assert main([*_eval_args(shared_data, "kinder-gator"), "--jobs", "0"]) == 2
+    assert "--jobs must be at least 1, got 0" in capsys.readouterr().err

@@ -4,7 +4,9 @@ Runs the protocols of :mod:`app.evaluate` on a real dataset (read from ``PATH``,
 copied) and prints accuracy per method (SVM, NB, DBMM), the per-class
 precision/recall/F1 table and the unknown-movement rejection rates. Progress goes to
 stderr. ``--plot FILE.png`` writes the confusion matrix of ``--method`` (default DBMM)
-for the first protocol; ``--json FILE`` writes every number as JSON.
+for the first protocol; ``--json FILE`` writes every number as JSON. ``--curve``
+(Kinder-Gator) adds the learning curve of
+:func:`app.evaluate.learning_curve_kinder_gator`.
 """
 
 from __future__ import annotations
@@ -52,6 +54,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="kinder-gator: add the eight 'draw ... in the air' motions",
     )
     p.add_argument(
+        "--curve",
+        action="store_true",
+        help="kinder-gator: also the learning curve (children's accuracy against the number "
+        "of training participants; about 15 min)",
+    )
+    p.add_argument(
         "--no-facing",
         action="store_true",
         help="msr-action3d: keep the sensor's axes (no facing normalisation)",
@@ -65,6 +73,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--quick",
         action="store_true",
         help="a small subset (smoke run): MSR 3 sequences per action, Kinder-Gator 4 participants",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        metavar="N",
+        help="kinder-gator: worker processes for the leave-one-participant-out folds and "
+        "the learning curve (default 1; the same results)",
     )
     p.add_argument("--seed", type=int, default=0, help="random_state (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -87,6 +103,12 @@ def run(args: argparse.Namespace) -> int:
     from models.datasets import DatasetError, list_kinder_gator
 
     data = Path(args.data)
+    if args.jobs < 1:
+        print(f"naomi eval: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
+        return 2
+    if args.curve and args.dataset != "kinder-gator":
+        print("naomi eval: --curve is for --dataset kinder-gator", file=sys.stderr)
+        return 2
     if not data.is_dir():
         print(f"naomi eval: --data {data}: no such folder", file=sys.stderr)
         return 2
@@ -116,7 +138,18 @@ def run(args: argparse.Namespace) -> int:
                 rejection=not args.no_rejection,
                 progress=not args.quiet,
                 participants=participants,
+                n_jobs=args.jobs,
             )
+            if args.curve:
+                report.curve, report.curve_notes = evaluate.learning_curve_kinder_gator(
+                    data,
+                    sizes=(2,) if args.quick else evaluate.KG_CURVE_SIZES,
+                    repeats=1 if args.quick else evaluate.KG_CURVE_REPEATS,
+                    random_state=args.seed,
+                    progress=not args.quiet,
+                    participants=participants,
+                    n_jobs=args.jobs,
+                )
     except DatasetError as err:
         print(f"naomi eval: {err}", file=sys.stderr)
         return 2
