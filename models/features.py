@@ -52,6 +52,13 @@ one vector of :func:`feature_size` values whatever T is:
    feature and weighs each block equally.
 
 Measured (MSR Action3D, bench/recognize.py): ≈1 ms per window of 60 frames.
+:func:`subwindow_features_of` (the DBMM's steps: two sub-windows and the whole window)
+does the per-frame work — smoothing, descriptors, speeds, displacement directions —
+once for the whole window and slices it for each step (a sub-window's speeds and
+smoothing at its ends thus see the frames just outside it); with the pyramid
+statistics taken level by level and one resampling per step, the default library's
+``classify`` went from 4.1–4.4 to 2.4 ms (the whole window's vector is bit for bit
+the same as before).
 
 :func:`moving_pose` gives per-frame descriptors instead (body-frame positions, their
 velocities and accelerations, for the frame-level nearest-neighbour member of
@@ -73,9 +80,8 @@ on every block, and errs on other windows than the SVM (:mod:`app.evaluate`).
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
-from typing import Final
+from typing import Final, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -149,6 +155,8 @@ _N_POS: Final[int] = 3 * len(POS_JOINTS)
 _N_ANG: Final[int] = 10
 _N_SEG: Final[int] = sum(PYRAMID)
 _N_COV: Final[int] = 3 * len(COV_JOINTS)
+#: Upper triangle (diagonal included) of the covariance block's matrix.
+_TRIU: Final[tuple[NDArray[np.intp], NDArray[np.intp]]] = np.triu_indices(_N_COV)
 #: Block name → length, in the order of the feature vector.
 _BLOCK_SIZES: Final[tuple[tuple[str, int], ...]] = (
     ("pose_mean", _N_SEG * _N_POS),
@@ -306,20 +314,40 @@ def _angle(a: FloatArray, b: FloatArray) -> FloatArray:
     return np.asarray(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
+#: The vector pairs of the :func:`joint_angles` between two vectors, in its column
+#: order (elbow flexion and shoulder elevation per arm, hip and knee flexion per leg):
+#: (from, to) joints of the first vector, then of the second ("down" = neck → torso).
+_ANGLE_PAIRS: Final[tuple[tuple[int, int, int, int], ...]] = (
+    (_LE, _LS, _LE, _LH),
+    (_LS, _LE, _N, _T),
+    (_RE, _RS, _RE, _RH),
+    (_RS, _RE, _N, _T),
+    (_LHIP, _LK, _N, _T),
+    (_LK, _LHIP, _LK, _LF),
+    (_RHIP, _RK, _N, _T),
+    (_RK, _RHIP, _RK, _RF),
+)
+_PAIR_INDEX: Final[NDArray[np.intp]] = np.array(_ANGLE_PAIRS, dtype=np.intp)
+
+
 def joint_angles(p: FloatArray) -> FloatArray:
     """Angles (T, 10) of a normalised window (T, 15, 3), radians: per arm (left, right)
     elbow flexion, shoulder elevation (upper arm from the spine's down direction),
     shoulder azimuth (forward vs sideways); per leg hip and knee flexion."""
-    down = p[:, _T] - p[:, _N]
-    cols = []
-    for s, e, h in ((_LS, _LE, _LH), (_RS, _RE, _RH)):
-        upper = p[:, e] - p[:, s]
-        cols.append(_angle(p[:, s] - p[:, e], p[:, h] - p[:, e]))
-        cols.append(_angle(upper, down))
-        cols.append(np.arctan2(upper[:, 2], np.abs(upper[:, 0]) + 1e-9))
-    for hip, k, f in ((_LHIP, _LK, _LF), (_RHIP, _RK, _RF)):
-        cols.append(_angle(p[:, k] - p[:, hip], down))
-        cols.append(_angle(p[:, hip] - p[:, k], p[:, f] - p[:, k]))
+    ix = _PAIR_INDEX
+    # the eight angles between two vectors at once (T, 8)
+    between = _angle(p[:, ix[:, 1]] - p[:, ix[:, 0]], p[:, ix[:, 3]] - p[:, ix[:, 2]])
+    left_upper = p[:, _LE] - p[:, _LS]
+    right_upper = p[:, _RE] - p[:, _RS]
+    cols = [
+        between[:, 0],
+        between[:, 1],
+        np.arctan2(left_upper[:, 2], np.abs(left_upper[:, 0]) + 1e-9),
+        between[:, 2],
+        between[:, 3],
+        np.arctan2(right_upper[:, 2], np.abs(right_upper[:, 0]) + 1e-9),
+        *between[:, 4:].T,
+    ]
     return np.stack(cols, axis=1)
 
 
@@ -350,36 +378,54 @@ def _resample(x: FloatArray, n: int) -> FloatArray:
     return np.asarray(x[i0] * (1.0 - frac) + x[i0 + 1] * frac)
 
 
-def _segments(n: int) -> list[slice]:
-    out: list[slice] = []
-    for k in PYRAMID:
-        edges = np.linspace(0, n, k + 1).round().astype(int)
-        out.extend(slice(int(a), int(b)) for a, b in itertools.pairwise(edges))
-    return out
+class _FrameTerms(NamedTuple):
+    """The per-frame work of :func:`_features` on a normalised window, shared by its
+    sub-windows: smoothed positions, descriptors and their speeds (T, ...), and the
+    direction bin and length of every joint's frame-to-frame displacement in each
+    body plane (T − 1, 3, J)."""
+
+    smoothed: FloatArray
+    desc: FloatArray
+    speed: FloatArray
+    hod_bins: NDArray[np.intp]
+    hod_mag: FloatArray
 
 
-def _hod(p: FloatArray) -> FloatArray:
-    """Histograms of oriented displacements of joints (T, J, 3) per pyramid segment."""
+def _hod_terms(p: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
+    """Direction bins and lengths (T − 1, 3, J) of the displacements of joints (T, J, 3)
+    in the three planes (x, y), (y, z), (x, z) (one zero displacement if T = 1)."""
     n_j = p.shape[1]
     d = np.diff(p, axis=0) if len(p) > 1 else np.zeros((1, n_j, 3))
-    # the three planes (x, y), (y, z), (x, z) of every joint: (T-1, 3, J)
     a = d[..., [0, 1, 0]].transpose(0, 2, 1)
     b = d[..., [1, 2, 2]].transpose(0, 2, 1)
     mag = np.hypot(a, b)
-    bins = ((np.arctan2(b, a) + np.pi) * (HOD_BINS / (2 * np.pi))).astype(int) % HOD_BINS
+    bins = ((np.arctan2(b, a) + np.pi) * (HOD_BINS / (2 * np.pi))).astype(np.intp) % HOD_BINS
+    return bins, mag
+
+
+def _hod_hist(bins: NDArray[np.intp], mag: FloatArray) -> FloatArray:
+    """Histograms of oriented displacements per pyramid segment, from the displacement
+    bins and lengths (N, 3, J) of :func:`_hod_terms`."""
+    n = max(len(bins), 1)
+    n_cells = bins.shape[1] * bins.shape[2]
     # histograms at the finest pyramid level, summed up for the coarser ones
     finest = max(HOD_PYRAMID)
-    seg = np.minimum(np.arange(len(d)) * finest // len(d), finest - 1)
-    cell = np.arange(3 * n_j).reshape(1, 3, n_j) * HOD_BINS
-    idx = (seg[:, None, None] * (3 * n_j * HOD_BINS) + cell + bins).ravel()
-    hist = np.bincount(idx, weights=mag.ravel(), minlength=finest * 3 * n_j * HOD_BINS)
-    hist = hist.reshape(finest, 3 * n_j, HOD_BINS)
+    seg = np.minimum(np.arange(len(bins)) * finest // n, finest - 1)
+    cell = np.arange(n_cells).reshape(1, bins.shape[1], bins.shape[2]) * HOD_BINS
+    idx = (seg[:, None, None] * (n_cells * HOD_BINS) + cell + bins).ravel()
+    hist = np.bincount(idx, weights=mag.ravel(), minlength=finest * n_cells * HOD_BINS)
+    hist = hist.reshape(finest, n_cells, HOD_BINS)
     out = []
     for k in HOD_PYRAMID:
         for part in np.split(hist, k, axis=0):
             h = part.sum(axis=0)
             out.append((h / np.maximum(h.sum(axis=1, keepdims=True), 1e-9)).ravel())
     return np.concatenate(out)
+
+
+def _hod(p: FloatArray) -> FloatArray:
+    """Histograms of oriented displacements of joints (T, J, 3) per pyramid segment."""
+    return _hod_hist(*_hod_terms(p))
 
 
 def window_features(
@@ -427,8 +473,12 @@ def subwindow_features_of(
 ) -> FloatArray:
     """:func:`subwindow_features` of a window already normalised by
     :func:`normalise_window` (parameters not checked): a caller that also needs
-    :func:`moving_pose_of` normalises once."""
-    rows = [_features(p[sl], rate_hz) for sl in subwindow_slices(len(p), n_sub, fraction)]
+    :func:`moving_pose_of` normalises once. The per-frame work (smoothing, descriptors,
+    speeds, displacement directions) is done once on the whole window and sliced for
+    each sub-window, so a sub-window's speeds and smoothing near its ends see the frames
+    just outside it."""
+    terms = _frame_terms(p, rate_hz)
+    rows = [_window_stats(p, terms, sl) for sl in subwindow_slices(len(p), n_sub, fraction)]
     return np.stack(rows)
 
 
@@ -477,24 +527,58 @@ def moving_pose_of(p: FloatArray, rate_hz: float = 30.0) -> FloatArray:
     return np.asarray(np.concatenate([pos, vel, acc], axis=1))
 
 
-def _features(p: FloatArray, rate_hz: float) -> FloatArray:
-    """Feature vector of a normalised window (T, 15, 3)."""
+def _pyramid_stats(
+    pos_r: FloatArray, speed_r: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Mean and standard deviation of the resampled positions and mean of the resampled
+    speeds (``N_SAMPLES`` rows) in every segment of the temporal pyramid, level by level
+    (the segments of a level are equal, so one reshape computes them all)."""
+    means, stds, speeds = [], [], []
+    for k in PYRAMID:
+        pos_k = pos_r.reshape(k, N_SAMPLES // k, -1)
+        means.append(pos_k.mean(axis=1).ravel())
+        stds.append(pos_k.std(axis=1).ravel())
+        speeds.append(speed_r.reshape(k, N_SAMPLES // k, -1).mean(axis=1).ravel())
+    return np.concatenate(means), np.concatenate(stds), np.concatenate(speeds)
+
+
+def _frame_terms(p: FloatArray, rate_hz: float) -> _FrameTerms:
+    """The per-frame work on a normalised window (T, 15, 3) (:class:`_FrameTerms`)."""
     ps = _smooth(p.reshape(len(p), -1), rate_hz).reshape(p.shape)
     desc = frame_descriptors(ps)
     speed = np.gradient(desc, axis=0) * rate_hz if len(desc) >= 2 else np.zeros_like(desc)
-    desc_r = _resample(desc, N_SAMPLES)
-    speed_r = np.abs(_resample(speed, N_SAMPLES))
-    segs = _segments(N_SAMPLES)
-    pos_r = desc_r[:, :_N_POS]
-    pose_mean = np.concatenate([pos_r[s].mean(axis=0) for s in segs])
-    pose_std = np.concatenate([pos_r[s].std(axis=0) for s in segs])
-    speed_b = np.concatenate([speed_r[s].mean(axis=0) for s in segs])
+    bins, mag = _hod_terms(ps[:, list(POS_JOINTS)])
+    return _FrameTerms(ps, desc, speed, bins, mag)
+
+
+def _window_stats(p: FloatArray, terms: _FrameTerms, sl: slice) -> FloatArray:
+    """Feature vector of the frames ``sl`` of a normalised window ``p`` from its
+    per-frame ``terms``: the statistics over time of the module docstring."""
+    n_desc = terms.desc.shape[1]
+    # one resampling of descriptors, speeds and covariance coordinates side by side
+    both = np.concatenate(
+        [terms.desc[sl], terms.speed[sl], p[sl][:, list(COV_JOINTS)].reshape(len(p[sl]), -1)],
+        axis=1,
+    )
+    resampled = _resample(both, N_SAMPLES)
+    pos_r = resampled[:, :_N_POS]
+    speed_r = np.abs(resampled[:, n_desc : 2 * n_desc])
+    cj = resampled[:, 2 * n_desc :]
+    pose_mean, pose_std, speed_b = _pyramid_stats(pos_r, speed_r)
     fourier = (np.abs(np.fft.rfft(pos_r, axis=0))[1 : 1 + N_FOURIER] / N_SAMPLES).ravel()
-    cj = _resample(p[:, list(COV_JOINTS)].reshape(len(p), -1), N_SAMPLES)
     cov = np.cov(cj, rowvar=False)
-    covariance = cov[np.triu_indices(_N_COV)]
-    hod = _hod(ps[:, list(POS_JOINTS)])
+    covariance = cov[_TRIU]
+    start, stop, _ = sl.indices(len(p))
+    if stop - start > 1:
+        hod = _hod_hist(terms.hod_bins[start : stop - 1], terms.hod_mag[start : stop - 1])
+    else:
+        hod = _hod(terms.smoothed[sl][:, list(POS_JOINTS)])
     return np.concatenate([pose_mean, pose_std, speed_b, fourier, covariance, hod])
+
+
+def _features(p: FloatArray, rate_hz: float) -> FloatArray:
+    """Feature vector of a normalised window (T, 15, 3)."""
+    return _window_stats(p, _frame_terms(p, rate_hz), slice(0, len(p)))
 
 
 def feature_matrix(

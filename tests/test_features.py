@@ -296,3 +296,35 @@ def test_augmented_variants_are_valid_and_deterministic(wave: np.ndarray) -> Non
     assert np.isfinite(window_features(a)).all()
     with pytest.raises(ValueError, match="crop"):
         augment_window(wave, np.random.default_rng(0), crop=0.0)
+
+
+def test_pyramid_statistics_are_those_of_each_segment() -> None:
+    """Every pyramid level splits the resampled window into equal segments (the
+    statistics are computed level by level with one reshape)."""
+    from models.features import N_SAMPLES, PYRAMID, _pyramid_stats
+
+    rng = np.random.default_rng(3)
+    pos, speed = rng.normal(size=(N_SAMPLES, 42)), np.abs(rng.normal(size=(N_SAMPLES, 52)))
+    mean, std, spd = _pyramid_stats(pos, speed)
+    segments = [s for k in PYRAMID for s in np.array_split(np.arange(N_SAMPLES), k)]
+    assert all(N_SAMPLES % k == 0 for k in PYRAMID)
+    assert np.allclose(mean, np.concatenate([pos[s].mean(axis=0) for s in segments]))
+    assert np.allclose(std, np.concatenate([pos[s].std(axis=0) for s in segments]))
+    assert np.allclose(spd, np.concatenate([speed[s].mean(axis=0) for s in segments]))
+
+
+def test_subwindow_features_share_the_whole_window_frames(wave: np.ndarray) -> None:
+    """A sub-window's features come from the whole window's per-frame work: inside the
+    sub-window they equal its own features; only the speeds and smoothing at its ends,
+    which see the frames just outside it, differ."""
+    from models.features import normalise_window, subwindow_features_of, subwindow_slices
+
+    p = normalise_window(wave)
+    F = subwindow_features_of(p, 2, 0.9)
+    blocks = feature_blocks()
+    for row, sl in zip(F, subwindow_slices(len(p), 2, 0.9), strict=True):
+        alone = subwindow_features_of(p[sl], 0, 1.0)[0]
+        # the covariance block uses the unsmoothed positions: the same either way
+        assert np.allclose(row[blocks["covariance"]], alone[blocks["covariance"]])
+        # the rest differs only a little (the ends of the sub-window)
+        assert np.abs(row - alone).mean() < 0.05 * np.abs(alone).mean()
