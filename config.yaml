@@ -55,6 +55,8 @@ imitation:
 
 recognition:
   method: dbmm           # dbmm | svm | nb
+  moving_pose: true      # DBMM's third member (per-frame nearest neighbours; +0.9 ms per window)
+  mp_codebook: 32        # its frames kept per movement as k-means centres (0: all, ~90 ms per window)
 
 library:
   builtin: true          # build the default movements on first start

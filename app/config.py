@@ -107,6 +107,18 @@ class ImitationSettings(_Strict):
 class RecognitionSettings(_Strict):
     method: Literal["dbmm", "svm", "nb"] = "dbmm"
     mirror_one_armed: bool = Field(default=True, description="augment with the mirror image")
+    moving_pose: bool = Field(
+        default=True,
+        description="the DBMM's third member: nearest neighbours of per-frame Moving Pose "
+        "descriptors (models.recognize)",
+    )
+    mp_codebook: int = Field(
+        default=32,
+        ge=0,
+        le=4096,
+        description="Moving Pose frames kept per movement, as k-means centres (0: every frame, "
+        "much slower)",
+    )
 
 
 class LibrarySettings(_Strict):

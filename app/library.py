@@ -236,6 +236,8 @@ class MovementLibrary:
                 "features": FEATURES_VERSION,
                 "format": FORMAT_VERSION,
                 "mirror": self.cfg.recognition.mirror_one_armed,
+                "moving_pose": self.cfg.recognition.moving_pose,
+                "mp_codebook": self.cfg.recognition.mp_codebook,
                 "method": self.cfg.recognition.method,
                 "n": TRAIN_PER_MOVEMENT,
                 "movements": items,
@@ -508,6 +510,8 @@ def new_classifier(cfg: AppConfig, seed: int = 0) -> Any:
         method=cfg.recognition.method,
         random_state=seed,
         mirror="one_armed" if cfg.recognition.mirror_one_armed else "none",
+        moving_pose=cfg.recognition.moving_pose,
+        mp_codebook=cfg.recognition.mp_codebook,
     )
 
 

@@ -45,6 +45,13 @@ add_class stopped rescaling the unchanged classes' frames). MSR with the full me
 (information): classify 7.8–10.9 ms median (the machine's load varied), add_class
 0.84–1.47 s, accuracy DBMM 92.7 %, Moving Pose NN 91.5 %.
 
+After the window features' per-frame work was shared by the DBMM's steps
+(:mod:`models.features`; one BLAS thread, load ≈ 1.5): without the member classify
+2.42 ms median (p95 2.64), add_class 0.39 s; with 32 centres per class 3.27 ms (p95
+3.62), add_class 0.41 s — now under the target, so the product default turns the
+member on with 32 centres (``recognition.moving_pose`` / ``mp_codebook``), and the
+line prints the library without the member beside it.
+
     .venv/bin/python bench/recognize.py
 """
 

@@ -49,7 +49,8 @@ floored at ``STD_FLOOR`` × its block's median, each block of
   75 % with fully pooled variances (values tried: 0, 0.5, 0.8, 1); on the test
   subjects 77.3 % → 83.2 %.)
 
-- *Moving Pose NN* (``moving_pose=True``; off by default): a non-parametric,
+- *Moving Pose NN* (``moving_pose=True``; off by default here, on in the product with
+  ``mp_codebook`` 32: ``recognition.moving_pose`` of :mod:`app.config`): a non-parametric,
   frame-level member. Every frame of every training source (and of its mirror image,
   for mirrored classes; not of the augmented variants) is kept as a "Moving Pose"
   descriptor (:func:`models.features.moving_pose`: the 14 body-frame joint positions,
@@ -87,8 +88,14 @@ floored at ``STD_FLOOR`` × its block's median, each block of
   against 4.1–4.4 ms without the member (the same fitted model with the member switched
   off: 4.4–4.6 ms), ``add_class`` 0.53–0.61 s against 0.52–0.55 s. The member's own
   steps take ≈ 0.5 ms (descriptors 0.16 ms, distances and minima 0.35 ms); the window
-  features of the DBMM's three steps already take ≈ 4 ms of the 5 ms budget, so the
-  product default still leaves the member off (:func:`app.library.new_classifier`).
+  features of the DBMM's three steps then took ≈ 4 ms of the 5 ms budget. Since the
+  per-frame work of those features is done once per window rather than once per step
+  (:func:`models.features.subwindow_features_of`): ``classify`` 2.42 ms median without
+  the member, 3.27 ms (p95 3.62) with 32 centres, ``add_class`` 0.39 / 0.41 s — so the
+  product now turns the member on with 32 centres (:func:`app.library.new_classifier`;
+  its first fit of the default library 15 s instead of 8 s at a peak of 0.51 GB
+  instead of 0.35 GB, the cached classifier 55 MB instead of 25 MB: the raw frames are
+  kept for refits).
   With the member the DBMM normalises each window once for both (≈ 0.4 ms saved).
 
 **Feature views.** ``svm_view`` and ``nb_view`` (None: every block; else a list of

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.config import config_from_dict
+from adapters.base import ConfigError
+from app.config import AppConfig, config_from_dict
 from app.library import (
     BODY_COLUMNS,
     MovementLibrary,
@@ -255,3 +256,32 @@ def test_joint_space_movements_replay_their_own_columns(tmp_path: Path) -> None:
         rsp = np.asarray(motion.angles)[:, columns.index("RShoulderPitch")]
         assert rsp.min() < 0.4  # the arm rose as it was moved
         assert lib.names() == ["reach"]
+
+
+def test_recognition_settings_choose_the_classifier_and_key_its_cache(tmp_path: Path) -> None:
+    """``recognition.moving_pose`` / ``mp_codebook`` reach the classifier, and a cached
+    classifier built with other settings is not reused."""
+    from app.library import new_classifier
+
+    def cfg(**recognition: object) -> AppConfig:
+        return config_from_dict(
+            {
+                "store": {"path": str(tmp_path / "n.db")},
+                "library": {"builtin": False, "cache": str(tmp_path / "cache")},
+                "recognition": recognition,
+            }
+        )
+
+    default = new_classifier(cfg())
+    assert default.moving_pose and default.mp_codebook == 32
+    off = new_classifier(cfg(moving_pose=False))
+    assert not off.moving_pose
+    assert new_classifier(cfg(mp_codebook=0)).mp_codebook == 0
+    with Store(tmp_path / "n.db") as store:
+        keys = {
+            MovementLibrary(c, store)._training_key()
+            for c in (cfg(), cfg(moving_pose=False), cfg(mp_codebook=64))
+        }
+    assert len(keys) == 3
+    with pytest.raises(ConfigError, match="mp_codebook"):
+        cfg(mp_codebook=-1)
