@@ -91,8 +91,8 @@ unknown rule, NB variance pooling and the inner-CV settings ``MSR_C`` /
   upper-body movements are other arm movements much like the known ones; the novelty
   score hardly tells them apart, whatever the threshold. MSR Action3D re-run: all
   figures as above.
-- Learning curve (``--curve``, 19 min, the product's two-member DBMM as in the
-  measurement without the member above): children trained on 3 / 7 / 11 / all 15 other
+- Learning curve (``--curve``, 19 min, the two-member DBMM of the measurement without
+  the member above): children trained on 3 / 7 / 11 / all 15 other
   participants: DBMM 53.6 / 63.8 / 71.4 / 73.2 % (SVM 51.8 / 61.8 / 68.3 / 70.5 %, NB
   54.5 / 62.7 / 68.1 / 66.5 %). The gain per added participant shrinks (+2.6 points per
   participant from 3 to 7, +1.9 from 7 to 11, +0.45 from 11 to 15). A logarithmic fit
@@ -788,10 +788,10 @@ def learning_curve_kinder_gator(
     each child is tested on its upper-body trials after training on ``k`` of the other
     participants (children and adults) drawn at random (``repeats`` draws, seeded by
     ``random_state``), for each ``k`` of ``sizes`` below their number, and on all of
-    them (leave-one-participant-out). The classifier is the product default, without
-    the Moving Pose member (``moving_pose``; with it a fit and its predictions cost
-    about four times as much). ``n_jobs``: worker processes (the same results). Returns
-    (points by size, notes)."""
+    them (leave-one-participant-out). The classifier is the Kinder-Gator evaluation's,
+    without the Moving Pose member unless ``moving_pose`` (with every frame kept, a fit
+    and its predictions then cost about four times as much). ``n_jobs``: worker
+    processes (the same results). Returns (points by size, notes)."""
     classes = dict(KG_UPPER_BODY)
     items, _ = load_kinder_gator(root, classes)
     if participants is not None:

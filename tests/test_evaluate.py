@@ -163,6 +163,8 @@ def test_kinder_gator_learning_curve_smoke(shared_data: Path) -> None:
         root, sizes=(2, 5), repeats=1, progress=False, participants=kids + grown, n_jobs=2
     )
     assert in_workers == points  # the worker processes give the same results
+    with pytest.raises(ValueError, match="needs children"):
+        evaluate.learning_curve_kinder_gator(root, progress=False, participants=grown)
     items, _ = evaluate.load_kinder_gator(root, dict(evaluate.KG_UPPER_BODY))
     n_child_trials = sum(it.subject in kids for it in items)
     assert [p.n_participants for p in points] == [2, 3]  # 5 is more than there are

@@ -150,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
                     participants=participants,
                     n_jobs=args.jobs,
                 )
-    except DatasetError as err:
+    except (DatasetError, ValueError) as err:  # e.g. --curve on a folder without children
         print(f"naomi eval: {err}", file=sys.stderr)
         return 2
     print(evaluate.format_report(report))
