@@ -21,7 +21,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, Literal, TypeVar
+from typing import Any, Final, Literal, TypeVar
 
 import zenoh
 from pydantic import ValidationError
@@ -30,8 +30,11 @@ from adapters.base import ConfigError, NaomiError, NotReady
 from adapters.messages import (
     PAYLOADS,
     SUFFIX_ALIVE,
+    SUFFIX_COMMAND,
     SUFFIX_ERRORS,
     SUFFIX_HEARD,
+    SUFFIX_SKELETON,
+    SUFFIX_STATE,
     InputRejected,
     Message,
     Utterance,
@@ -158,6 +161,24 @@ def open_session(conf: dict[str, Any]) -> zenoh.Session:
 # --------------------------------------------------------------------------- bus
 
 
+#: Streams of fresh data at 30–60 Hz: under congestion Zenoh may drop a message of
+#: these (the next one supersedes it). Every other key carries a state change (a
+#: transition, an event, a line, a motion and its end, an e-stop), which must not be
+#: lost.
+STREAM_SUFFIXES: Final[frozenset[str]] = frozenset({SUFFIX_SKELETON, SUFFIX_COMMAND, SUFFIX_STATE})
+
+
+def congestion_control(suffix: str) -> zenoh.CongestionControl:
+    """Zenoh's congestion control for ``suffix``: DROP (its default) for the streams of
+    :data:`STREAM_SUFFIXES`, BLOCK for the rest. Zenoh drops a DROP message when its
+    send queue has no free batch within about a millisecond — reliability then no
+    longer holds — which a loaded machine that briefly starves the sending task can
+    cause; BLOCK waits instead."""
+    if suffix in STREAM_SUFFIXES:
+        return zenoh.CongestionControl.DROP
+    return zenoh.CongestionControl.BLOCK
+
+
 class Bus:
     """A :class:`~adapters.base.BusPort` over one Zenoh session."""
 
@@ -234,7 +255,10 @@ class Bus:
                 pub = self._publishers.get(suffix)
                 if pub is None:
                     pub = self.session.declare_publisher(
-                        self.key(suffix), encoding=zenoh.Encoding(JSON), express=True
+                        self.key(suffix),
+                        encoding=zenoh.Encoding(JSON),
+                        express=True,
+                        congestion_control=congestion_control(suffix),
                     )
                     self._publishers[suffix] = pub
         pub.put(message.model_dump_json(exclude_none=True))

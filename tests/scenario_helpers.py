@@ -182,7 +182,13 @@ class WireClient:
     def publisher(self, suffix: str) -> zenoh.Publisher:
         pub = self._publishers.get(suffix)
         if pub is None:
-            pub = self.session.declare_publisher(f"{self.base}/{suffix}", encoding=JSON)
+            from app.bus import congestion_control
+
+            pub = self.session.declare_publisher(
+                f"{self.base}/{suffix}",
+                encoding=JSON,
+                congestion_control=congestion_control(suffix),  # the daemon's policy
+            )
             self._publishers[suffix] = pub
         return pub
 
@@ -482,10 +488,12 @@ class ZenohHand:
 
     def drag(self, link: str, target: tuple[float, float, float], duration: float) -> None:
         self.session.put(self.key, json.dumps(
-            {"op": "drag", "link": link, "target": list(target), "duration": duration}))
+            {"op": "drag", "link": link, "target": list(target), "duration": duration}),
+            congestion_control=zenoh.CongestionControl.BLOCK)
 
     def release(self) -> None:
-        self.session.put(self.key, json.dumps({"op": "release"}))
+        self.session.put(self.key, json.dumps({"op": "release"}),
+                         congestion_control=zenoh.CongestionControl.BLOCK)
 
 
 class QiHand:

@@ -139,3 +139,42 @@ def test_empty_utterances_do_nothing(tmp_path: Path, text: str) -> None:
         assert res.returncode == 0
         st = status(cfg)
         assert st is not None and st["state"] == "idle"
+
+
+def test_state_changes_are_never_dropped_under_congestion_streams_may_be(
+    tmp_path: Path, port: int
+) -> None:
+    """Zenoh may drop a message of a DROP publisher when its send queue is briefly full
+    (a loaded machine): the 30–60 Hz streams allow it, every state change blocks."""
+    from adapters.messages import (
+        SUFFIX_COMMAND,
+        SUFFIX_ESTOP,
+        SUFFIX_EVENTS,
+        SUFFIX_FSM_STATE,
+        SUFFIX_HEARD,
+        SUFFIX_MOTION,
+        SUFFIX_MOTION_DONE,
+        SUFFIX_SAY,
+        SUFFIX_SKELETON,
+        SUFFIX_STATE,
+        StateChanged,
+        Utterance,
+    )
+    from app.bus import Bus, congestion_control
+    from app.config import load_config
+
+    block, drop = zenoh.CongestionControl.BLOCK, zenoh.CongestionControl.DROP
+    for suffix in (SUFFIX_FSM_STATE, SUFFIX_EVENTS, SUFFIX_SAY, SUFFIX_HEARD, SUFFIX_MOTION,
+                   SUFFIX_MOTION_DONE, SUFFIX_ESTOP):
+        assert congestion_control(suffix) == block, suffix
+    for suffix in (SUFFIX_SKELETON, SUFFIX_COMMAND, SUFFIX_STATE):
+        assert congestion_control(suffix) == drop, suffix
+    # and the publishers the bus declares use it
+    with Bus(load_config(write_config(tmp_path, port)), role="daemon") as bus:
+        bus.publish(SUFFIX_HEARD, Utterance(text="hello", lang="en", source="test"))
+        bus.publish(
+            SUFFIX_FSM_STATE,
+            StateChanged(t=time.time(), state="imitate", previous="idle", trigger="user_found"),
+        )
+        assert bus._publishers[SUFFIX_HEARD].congestion_control == block
+        assert bus._publishers[SUFFIX_FSM_STATE].congestion_control == block
