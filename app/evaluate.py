@@ -91,6 +91,10 @@ unknown rule, NB variance pooling and the inner-CV settings ``MSR_C`` /
   upper-body movements are other arm movements much like the known ones; the novelty
   score hardly tells them apart, whatever the threshold. MSR Action3D re-run: all
   figures as above.
+- Kinder-Gator re-run with this code (``--no-rejection --jobs 2``: 25 min, the folds
+  two at a time): leave-one-participant-out children SVM / NB / Moving Pose NN / DBMM
+  70.5 / 66.5 / 73.7 / 75.9 % (the same), adults 71.4 / 71.0 / 82.1 / 78.1 % (DBMM was
+  77.7 %), adults → children the same.
 - Learning curve (``--curve``, 19 min, the two-member DBMM of the measurement without
   the member above): children trained on 3 / 7 / 11 / all 15 other
   participants: DBMM 53.6 / 63.8 / 71.4 / 73.2 % (SVM 51.8 / 61.8 / 68.3 / 70.5 %, NB
