@@ -235,10 +235,8 @@ class MovementLibrary:
                 "v": LIBRARY_VERSION,
                 "features": FEATURES_VERSION,
                 "format": FORMAT_VERSION,
-                "mirror": self.cfg.recognition.mirror_one_armed,
-                "moving_pose": self.cfg.recognition.moving_pose,
-                "mp_codebook": self.cfg.recognition.mp_codebook,
-                "method": self.cfg.recognition.method,
+                # every recognition setting shapes the classifier
+                "recognition": self.cfg.recognition.model_dump(),
                 "n": TRAIN_PER_MOVEMENT,
                 "movements": items,
             },

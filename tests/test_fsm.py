@@ -19,6 +19,15 @@ def to_imitate(r: Rig) -> None:
     assert r.state == "imitate"
 
 
+def teach_one_demonstration(r: Rig) -> None:
+    """From tracking the user: "learn this movement", one demonstration of 1 s."""
+    to_imitate(r)
+    r.hear("learn this movement")
+    r.hear("start")
+    r.frames(1.0)
+    r.hear("stop")
+
+
 def finish_motion(r: Rig, ok: bool = True) -> None:
     play = [c for c in r.robot.calls if c[0] == "play"][-1]
     r.machine.post(MotionFinished(play[1][0], ok))
@@ -183,11 +192,7 @@ def test_name_given_while_teaching_names_the_movement() -> None:
 
 def test_name_after_learning_renames_within_the_window_only() -> None:
     r = rig(demos_to_learn=1)
-    to_imitate(r)
-    r.hear("learn this movement")
-    r.hear("start")
-    r.frames(1.0)
-    r.hear("stop")
+    teach_one_demonstration(r)
     assert "ask_name" in r.speech.ids()
     default = r.library.learned[0][0]
     r.hear("call it hop")
@@ -203,11 +208,7 @@ def test_name_given_while_the_new_movement_plays_names_its_reproduction() -> Non
     """Learning finished before the name came: the movement plays under its default
     name, is renamed meanwhile, and its reproduction is reported under the new name."""
     r = rig(demos_to_learn=1)
-    to_imitate(r)
-    r.hear("learn this movement")
-    r.hear("start")
-    r.frames(1.0)
-    r.hear("stop")
+    teach_one_demonstration(r)
     assert r.state == "reproduce"
     default = r.library.learned[0][0]
     r.hear("call it hop")
@@ -219,11 +220,7 @@ def test_name_given_while_the_new_movement_plays_names_its_reproduction() -> Non
 
 def test_bare_name_answers_the_question() -> None:
     r = rig(demos_to_learn=1)
-    to_imitate(r)
-    r.hear("learn this movement")
-    r.hear("start")
-    r.frames(1.0)
-    r.hear("stop")
+    teach_one_demonstration(r)
     r.hear("Twirl")
     assert "twirl" in r.library.known
 
@@ -263,11 +260,7 @@ def test_query_window_may_count_as_first_demo() -> None:
 def test_learning_failure_is_reported_and_safe() -> None:
     r = rig(demos_to_learn=1)
     r.library.fail_learning = True
-    to_imitate(r)
-    r.hear("learn this movement")
-    r.hear("start")
-    r.frames(1.0)
-    r.hear("stop")
+    teach_one_demonstration(r)
     assert r.state == "imitate"
     assert "error" in r.emitter.kinds()
     assert "learned" not in r.emitter.kinds()

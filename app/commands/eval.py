@@ -57,7 +57,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--curve",
         action="store_true",
         help="kinder-gator: also the learning curve (children's accuracy against the number "
-        "of training participants; about 15 min)",
+        "of training participants; about 20 min)",
     )
     p.add_argument(
         "--no-facing",
@@ -100,7 +100,7 @@ def _jsonable(obj: Any) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     from app import evaluate
-    from models.datasets import DatasetError, list_kinder_gator
+    from models.datasets import list_kinder_gator
 
     data = Path(args.data)
     if args.jobs < 1:
@@ -150,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
                     participants=participants,
                     n_jobs=args.jobs,
                 )
-    except (DatasetError, ValueError) as err:  # e.g. --curve on a folder without children
+    except ValueError as err:  # a DatasetError, or e.g. --curve on a folder without children
         print(f"naomi eval: {err}", file=sys.stderr)
         return 2
     print(evaluate.format_report(report))
