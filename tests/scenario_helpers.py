@@ -528,10 +528,11 @@ LIFT = (0.16, 0.12, 0.10)
 def _source_key() -> str:
     """A hash of the code the default library and its classifier are made by."""
     h = hashlib.sha256()
-    for rel in ("app/library.py", "models/human.py", "models/features.py",
-                "models/recognize.py", "models/dbmm.py", "models/generalize.py",
-                "models/augment.py", "models/body.py"):
-        p = REPO / rel
+    files = [REPO / rel for rel in ("app/library.py", "models/features.py",
+             "models/recognize.py", "models/dbmm.py", "models/generalize.py",
+             "models/augment.py", "models/body.py")]
+    files += sorted((REPO / "models" / "human").glob("*.py"))
+    for p in files:
         if p.is_file():
             h.update(p.read_bytes())
     return h.hexdigest()[:12]

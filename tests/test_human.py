@@ -1,4 +1,4 @@
-"""The parametric human (models/human.py): body, kinematics, movements, noise, streams."""
+"""The parametric human (the models.human package): body, kinematics, movements, noise, streams."""
 
 from __future__ import annotations
 
