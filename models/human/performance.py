@@ -28,12 +28,14 @@ def scenario(
     dropout: float = 0.0,
     lost_tracking: float = 0.0,
     rng: np.random.Generator | int | None = 0,
+    noise: SensorNoise | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Several steps one after the other, smoothly joined.
 
     Returns ``(times (T,), frames (T, 15, 3))`` float64, T = Σ round(duration·rate);
     NaN for dropped joints and during lost tracking. ``body`` defaults to a 1.2 m child
-    2.2 m in front of the sensor.
+    2.2 m in front of the sensor. ``noise``, when given, is the whole sensor model
+    (then ``jitter_m``, ``drift_m``, ``dropout`` and ``lost_tracking`` are ignored).
     """
     if not steps:
         raise ValueError("steps is empty (expected at least one Step)")
@@ -41,7 +43,9 @@ def scenario(
     p = Performer(
         b,
         rate_hz=rate_hz,
-        noise=SensorNoise(
+        noise=noise
+        if noise is not None
+        else SensorNoise(
             jitter_m=jitter_m, drift_m=drift_m, dropout=dropout, lost_tracking=lost_tracking
         ),
         rng=_as_rng(rng),
@@ -68,13 +72,15 @@ def perform(
     dropout: float = 0.0,
     lost_tracking: float = 0.0,
     rng: np.random.Generator | int | None = 0,
+    noise: SensorNoise | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """One person doing ``movement`` for ``duration_s``, as when asked to: starting from
     rest, a reaction delay, the movement, back to rest (``settle``).
 
     Returns ``(times (T,), frames (T, 15, 3))`` float64 (T = round(duration·rate)), NaN
     for dropped joints. ``jitter_m``/``drift_m``/``dropout``/``lost_tracking``: see
-    :class:`SensorNoise` (all 0: the noise-free motion). ``rng`` (Generator or seed)
+    :class:`SensorNoise` (all 0: the noise-free motion), or ``noise`` the whole sensor
+    model. ``rng`` (Generator or seed)
     makes it reproducible; the style (how high, how fast, which variant, the timing)
     is drawn from it unless ``style`` (a seed) fixes it — the same person repeating a
     movement: same style, give each repetition its own ``rng`` (sensor noise) and a
@@ -98,6 +104,7 @@ def perform(
         dropout=dropout,
         lost_tracking=lost_tracking,
         rng=rng,
+        noise=noise,
     )
 
 

@@ -17,7 +17,6 @@ from models.human.moves import step_poses
 from models.human.sensor import (
     _DRIFT_WEIGHT,
     _DROP_WEIGHT_N,
-    _JITTER_WEIGHT,
     SensorNoise,
     _SensorState,
 )
@@ -88,6 +87,7 @@ class Performer:
         self._user = 1
         self._sensor = _SensorState()
         self._rho = 0.6 ** (30.0 / self.rate_hz)
+        self._jitter_weight = self.noise.jitter_weights()
         self._rho_drift = math.exp(-1.0 / (1.0 * self.rate_hz))
         self.current: Step | None = None
 
@@ -226,10 +226,32 @@ class Performer:
             p = nz.lost_tracking / 60.0 / self.rate_hz
             if g.random() < p:
                 self._lose(round(g.uniform(*nz.lost_s) * self.rate_hz))
-        if nz.jitter_m > 0:
-            sd = nz.jitter_m * _JITTER_WEIGHT[:, None] * math.sqrt(1 - self._rho**2)
-            st.jitter = self._rho * st.jitter + sd * g.standard_normal((N_JOINTS, 3))
+        if nz.jitter_m > 0 or nz.speed_jitter > 0:
+            base = nz.jitter_m * self._jitter_weight
+            if nz.speed_jitter > 0:
+                prev = st.previous if st.previous is not None else frame
+                speed = np.linalg.norm(frame - prev, axis=1) * self.rate_hz
+                st.previous = frame.copy()
+                base = base + nz.speed_jitter * speed
+            sd = base[:, None] * math.sqrt(1 - self._rho**2)
+            if math.isinf(nz.tail_df):
+                shock = g.standard_normal((N_JOINTS, 3))
+            else:
+                shock = g.standard_t(nz.tail_df, (N_JOINTS, 3)) * math.sqrt(
+                    (nz.tail_df - 2.0) / nz.tail_df
+                )
+            st.jitter = self._rho * st.jitter + sd * shock
             frame += st.jitter
+        if nz.glitch_rate > 0 and nz.glitch_m > 0:
+            p_start = nz.glitch_rate * self._jitter_weight / self.rate_hz
+            starting = (st.glitch_left <= 0) & (g.random(N_JOINTS) < p_start)
+            if starting.any():
+                n = int(starting.sum())
+                st.glitch[starting] = nz.glitch_m * g.standard_normal((n, 3))
+                st.glitch_left[starting] = g.geometric(0.5, n)
+            on = st.glitch_left > 0
+            frame[on] += st.glitch[on]
+            st.glitch_left[on] -= 1
         if nz.drift_m > 0:
             sd_d = nz.drift_m * _DRIFT_WEIGHT[:, None]
             if st.drift is None:
