@@ -33,11 +33,14 @@ What this module does, and where it departs from the published form:
   posteriors).
 
 Here the "time steps" are successive sub-windows of one recording window (see
-:mod:`models.recognize`); nothing in this module depends on that.
+:mod:`models.recognition.classifier`); nothing in this module depends on that.
+:class:`DbmmMixture` holds a fitted mixture (static weights and the recursion's
+settings).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -133,3 +136,45 @@ def dbmm(
         trace[s] = post
         prior = (1.0 - smoothing) * post + smoothing / k
     return DbmmResult(posterior=trace[-1].copy(), trace=trace, weights=used)
+
+
+@dataclass(frozen=True, eq=False)
+class DbmmMixture:
+    """A DBMM of N classifiers.
+
+    Parameters
+    ----------
+    weights : (N,)
+        Static weights (summing to 1).
+    smoothing : float
+        Additive smoothing α of the temporal prior, in [0, 1).
+    update : bool
+        Dynamic weight update at every step.
+    """
+
+    weights: FloatArray
+    smoothing: float = 0.1
+    update: bool = True
+
+    @classmethod
+    def uniform(cls, n: int, smoothing: float = 0.1, update: bool = True) -> DbmmMixture:
+        """Equal weights 1/n."""
+        return cls(np.full(n, 1.0 / n), smoothing, update)
+
+    def with_weights_from(self, posteriors: Sequence[FloatArray]) -> DbmmMixture:
+        """The entropy weights (:func:`entropy_weights`) of the classifiers' held-out
+        posteriors (each (n, K), in classifier order)."""
+        h = np.array([mean_entropy(p) for p in posteriors])
+        return DbmmMixture(entropy_weights(h), self.smoothing, self.update)
+
+    def combine(self, step_probs: FloatArray) -> DbmmResult:
+        """:func:`dbmm` of ``step_probs`` (S, N, K) with these weights and settings."""
+        return dbmm(step_probs, self.weights, self.smoothing, self.update)
+
+    def static(self, probs: FloatArray) -> FloatArray:
+        """The static mixture (K,) of one step's posteriors ``probs`` (N, K)."""
+        return np.asarray(self.weights @ probs)
+
+    def static_batch(self, probs: Sequence[FloatArray]) -> FloatArray:
+        """The static mixture (n, K) of each classifier's posteriors (n, K)."""
+        return np.asarray(np.einsum("m,mnk->nk", self.weights, np.stack(probs)))

@@ -13,6 +13,10 @@ comparison does not depend on the generator staying the same)::
 
     .venv/bin/python -m tests.recognition_reference /tmp/recognition-reference.npz
 
+or, with a ``.json`` name, the outputs of :func:`small_cases` (the permanent fixture
+``tests/data/recognition_regression.json``, recorded from the code before the split
+into :mod:`models.recognition`).
+
 and compare the current code against it with
 ``NAOMI_RECOGNITION_REFERENCE=/tmp/recognition-reference.npz pytest
 tests/test_recognition_identity.py``.
@@ -120,7 +124,7 @@ def cases(shared: Path | None) -> list[Case]:
     punch, _ = _synthetic(3, 3, ("punch",))
     more, _ = _synthetic(2, 4, ("clapping",))
     product = {"mirror": "one_armed", "moving_pose": True, "mp_codebook": 32}
-    syn = {
+    syn: dict[str, Any] = {
         "train": train,
         "labels": labels,
         "probe": probe,
@@ -182,8 +186,12 @@ def _msr_case(root: Path) -> Case:
     from models.datasets import MSR_RATE_HZ, list_msr_action3d, read_msr_action3d
 
     actions = {1, 2, 3, 4, 5, 6}
-    train, labels, groups, probe = [], [], [], []
-    new, more = [], []
+    train: Windows = []
+    labels: list[str] = []
+    groups: list[str] = []
+    probe: Windows = []
+    new: Windows = []
+    more: Windows = []
     more_of = ""
     for e in list_msr_action3d(root, protocol=True):
         if e.subject > 6 or e.action not in actions | {7}:
@@ -236,7 +244,12 @@ def _kg_case(root: Path) -> Case:
     entries = list_kinder_gator(root)
     adults = sorted({e.participant for e in entries if e.group == "adult"})[:3]
     children = sorted({e.participant for e in entries if e.group == "child"})[:2]
-    train, labels, groups, probe, new, more = [], [], [], [], [], []
+    train: Windows = []
+    labels: list[str] = []
+    groups: list[str] = []
+    probe: Windows = []
+    new: Windows = []
+    more: Windows = []
     for e in entries:
         if e.motion in known and e.participant in adults:
             train.append(read_kinder_gator(e.path).frames)
@@ -270,6 +283,76 @@ def _kg_case(root: Path) -> Case:
         more,
         groups=groups,
     )
+
+
+def small_cases() -> list[Case]:
+    """Two small cases on the tests' own generator (:func:`tests.test_features.synthetic_window`)
+    for the permanent regression test: the two-member DBMM, and the product's members
+    (mirroring, the Moving Pose member with a codebook)."""
+    from tests.test_features import MOVES, synthetic_window
+
+    def windows(move: str, n: int, rng: np.random.Generator) -> Windows:
+        return [synthetic_window(move, rng) for _ in range(n)]
+
+    rng = np.random.default_rng(31)
+    train: Windows = []
+    labels: list[str] = []
+    for m in MOVES:
+        train += windows(m, 4, rng)
+        labels += [m] * 4
+    probe = [synthetic_window(m, rng) for m in ("wave_right", "clap", "t_pose", "squat")]
+    syn: dict[str, Any] = {
+        "train": train,
+        "labels": labels,
+        "probe": probe,
+        "new_name": "circle_right",
+        "new_demos": windows("circle_right", 3, rng),
+        "more_of": "clap",
+        "more_demos": windows("clap", 2, rng),
+    }
+    quick = {"random_state": 0, "n_augment": 1, "cv_folds": 2}
+    return [
+        Case("small-two-members", quick, **syn),
+        Case(
+            "small-product-members",
+            {**quick, "mirror": "one_armed", "moving_pose": True, "mp_codebook": 16},
+            **syn,
+        ),
+    ]
+
+
+def outputs_to_json(out: Outputs) -> dict[str, Any]:
+    """Outputs as JSON values (floats as Python floats, infinities as strings)."""
+
+    def conv(v: Any) -> Any:
+        if isinstance(v, float) and not np.isfinite(v):
+            return repr(v)
+        return v
+
+    res: dict[str, Any] = {}
+    for k, v in out.items():
+        arr = np.asarray(v)
+        vals = arr.ravel().tolist()
+        res[k] = {
+            "shape": list(arr.shape),
+            "kind": arr.dtype.kind,
+            "values": [conv(x) for x in vals],
+        }
+    return res
+
+
+def outputs_from_json(data: dict[str, Any]) -> Outputs:
+    """The inverse of :func:`outputs_to_json`."""
+    out: Outputs = {}
+    for k, v in data.items():
+        if v["kind"] in "fc":
+            vals = [float(x) for x in v["values"]]
+            out[k] = np.array(vals, dtype=np.float64).reshape(v["shape"])
+        elif v["kind"] in "iu":
+            out[k] = np.array(v["values"], dtype=np.int64).reshape(v["shape"])
+        else:
+            out[k] = np.array(v["values"], dtype=str).reshape(v["shape"])
+    return out
 
 
 def _pack_windows(prefix: str, ws: Windows, out: Outputs) -> None:
@@ -334,8 +417,11 @@ def load_reference(path: Path) -> list[tuple[Case, Outputs]]:
 if __name__ == "__main__":
     from models.recognize import MovementClassifier
 
-    root = Path(__file__).resolve().parent.parent
-    shared_dir = root.parent / "shared" / "data"
-    save_reference(
-        Path(sys.argv[1]), shared_dir if shared_dir.is_dir() else None, MovementClassifier
-    )
+    target = Path(sys.argv[1])
+    if target.suffix == ".json":  # the small permanent fixture
+        small = {c.name: outputs_to_json(run_case(c, MovementClassifier)) for c in small_cases()}
+        target.write_text(json.dumps(small, sort_keys=True) + "\n")
+    else:
+        root = Path(__file__).resolve().parent.parent
+        shared_dir = root.parent / "shared" / "data"
+        save_reference(target, shared_dir if shared_dir.is_dir() else None, MovementClassifier)

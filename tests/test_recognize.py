@@ -10,7 +10,7 @@ import pytest
 
 from models.body import INDEX, N_JOINTS
 from models.dbmm import dbmm, entropy, entropy_weights
-from models.recognize import MovementClassifier, Recognition, is_one_armed
+from models.recognition import MovementClassifier, Recognition, is_one_armed
 from tests.test_features import MOVES, synthetic_window
 
 TRAIN_PER_MOVE = 6
@@ -187,18 +187,18 @@ def test_incremental_equals_refit_for_untouched_svms(clf: MovementClassifier) ->
     demos = [synthetic_window("circle_right", np.random.default_rng(4)) for _ in range(3)]
     clf.add_class("circle_right", demos)
     after = clf.to_arrays()
-    old = dict(zip(list(before["classes"]), before["model_svm_coef"], strict=True))
-    new = dict(zip(list(after["classes"]), after["model_svm_coef"], strict=True))
+    old = dict(zip(list(before["classes"]), before["svm.coef"], strict=True))
+    new = dict(zip(list(after["classes"]), after["svm.coef"], strict=True))
     reused = [c for c in old if np.array_equal(old[c], new[c])]
     retrained = [c for c in old if not np.array_equal(old[c], new[c])]
     assert set(reused) | set(retrained) == set(old)
-    n_new = sum(1 for lab in clf._label if lab == "circle_right")
-    mean = np.asarray(before["model_mean"], dtype=np.float64)
-    inv = np.asarray(before["model_inv"], dtype=np.float64)
-    Xs = (clf._X[-n_new:] - mean) * inv
+    n_new = sum(1 for lab in clf._training.label if lab == "circle_right")
+    mean = np.asarray(before["space.mean"], dtype=np.float64)
+    inv = np.asarray(before["space.inv"], dtype=np.float64)
+    Xs = (clf._training.X[-n_new:] - mean) * inv
     for c in reused:
         i = list(before["classes"]).index(c)
-        dec = Xs @ before["model_svm_coef"][i] + before["model_svm_intercept"][i]
+        dec = Xs @ before["svm.coef"][i] + before["svm.intercept"][i]
         assert (dec <= -1.0 + 1e-6).all()
 
 
@@ -207,16 +207,16 @@ def test_incremental_new_class_svm_matches_training_on_all_windows(
 ) -> None:
     """The working set behind add_class's SVMs gives the solution of training on every
     window (up to the solver's tolerance)."""
-    import models.recognize as rec
+    from models.recognition import svm
 
     demos = [synthetic_window("circle_right", np.random.default_rng(4)) for _ in range(3)]
     fast = _copy(clf).add_class("circle_right", demos)
     slow = _copy(clf)
     # no working set: every retrained SVM sees all windows
-    monkeypatch.setattr(rec, "WORKING_SET_ROUNDS", 0)
+    monkeypatch.setattr(svm, "WORKING_SET_ROUNDS", 0)
     slow.add_class("circle_right", demos)
-    a = np.asarray(fast.to_arrays()["model_svm_coef"], dtype=np.float64)
-    b = np.asarray(slow.to_arrays()["model_svm_coef"], dtype=np.float64)
+    a = np.asarray(fast.to_arrays()["svm.coef"], dtype=np.float64)
+    b = np.asarray(slow.to_arrays()["svm.coef"], dtype=np.float64)
     assert np.abs(a - b).max() <= 0.05 * np.abs(b).max()
     rng = np.random.default_rng(12)
     later = [synthetic_window("circle_right", rng) for _ in range(4)]
@@ -233,7 +233,7 @@ def test_a_class_taught_from_few_demos_gets_a_typical_distance_scale(
     clf = _copy(clf)
     rng = np.random.default_rng(13)
     clf.add_class("circle_right", [synthetic_window("circle_right", rng) for _ in range(3)])
-    scale = np.asarray(clf.to_arrays()["model_class_scale"], dtype=np.float64)
+    scale = np.asarray(clf.to_arrays()["nearest.class_scale"], dtype=np.float64)
     new = clf.classes_.index("circle_right")
     others = np.delete(scale, new)
     assert scale[new] >= np.median(others) - 1e-12
@@ -242,12 +242,12 @@ def test_a_class_taught_from_few_demos_gets_a_typical_distance_scale(
 def test_lda_directions_match_sklearn() -> None:
     from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 
-    from models.recognize import _lda_scalings
+    from models.recognition.linalg import lda_scalings
 
     rng = np.random.default_rng(0)
     y = rng.integers(0, 4, 300)
     Z = rng.normal(size=(300, 12)) + np.eye(4, 12)[y] * 2.0
-    ours = _lda_scalings(Z, y.astype(np.int64), 4)[:, :3]
+    ours = lda_scalings(Z, y.astype(np.int64), 4)[:, :3]
     ref = LinearDiscriminantAnalysis(solver="eigen", shrinkage="auto").fit(Z, y).scalings_[:, :3]
     assert np.allclose(np.abs(ours), np.abs(ref), atol=1e-8)
 
@@ -326,8 +326,8 @@ def test_feature_views_blind_each_member_outside_its_blocks(
     ).fit(*train)
     assert clf.nb_view == ("speed", "hod")  # in the vector's order
     arrays = clf.to_arrays()
-    coef = np.asarray(arrays["model_svm_coef"])
-    nb_proj = np.asarray(arrays["model_nb_proj"])
+    coef = np.asarray(arrays["svm.coef"])
+    nb_proj = np.asarray(arrays["nb.proj"])
     for name, sl in blocks.items():
         assert (coef[:, sl] != 0).any() == (name in ("pose_mean", "covariance")), name
         assert (nb_proj[sl] != 0).any() == (name in ("speed", "hod")), name
@@ -339,8 +339,8 @@ def test_feature_views_blind_each_member_outside_its_blocks(
     assert np.mean(np.array(best) == np.array(labels)) >= 0.9
     back.add_class("squat", [synthetic_window("squat", np.random.default_rng(2)) for _ in range(3)])
     grown = back.to_arrays()
-    assert (np.asarray(grown["model_nb_proj"])[blocks["pose_mean"]] == 0).all()
-    assert (np.asarray(grown["model_svm_coef"])[:, blocks["hod"]] == 0).all()
+    assert (np.asarray(grown["nb.proj"])[blocks["pose_mean"]] == 0).all()
+    assert (np.asarray(grown["svm.coef"])[:, blocks["hod"]] == 0).all()
     for bad in (["nope"], [], "hod"):
         with pytest.raises(ValueError, match="nb_view"):
             MovementClassifier(nb_view=bad)

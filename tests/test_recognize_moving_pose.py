@@ -11,7 +11,7 @@ import pytest
 
 from models.body import N_JOINTS
 from models.features import moving_pose, moving_pose_size, subwindow_slices
-from models.recognize import FORMAT_VERSION, MovementClassifier
+from models.recognition import FORMAT_VERSION, MovementClassifier, MovingPoseMember
 from tests.test_features import MOVES, synthetic_window
 from tests.test_recognize import _data
 
@@ -76,7 +76,7 @@ def test_member_recognises_and_is_mixed_in(
     # every frame of every training source is kept, with a held-out temperature
     arrays = clf.to_arrays()
     assert np.asarray(arrays["F"]).shape[0] == sum(len(w) for w in _data(MOVES, 5, seed=1)[0])
-    assert 1e-5 <= float(np.asarray(arrays["model_temperature_mp"])[0]) <= 1e3
+    assert 1e-5 <= float(np.asarray(arrays["moving_pose.temperature"])[0]) <= 1e3
     assert json.loads(str(arrays["params"]))["moving_pose"] is True
 
 
@@ -168,7 +168,7 @@ def test_bad_input_raises_value_error(clf: MovementClassifier) -> None:
     with pytest.raises(ValueError, match="empty"):
         clf.member_proba([], "moving_pose")
     with pytest.raises(ValueError, match="member"):
-        clf.member_proba([np.zeros((5, N_JOINTS, 3))], "ann")  # type: ignore[arg-type]
+        clf.member_proba([np.zeros((5, N_JOINTS, 3))], "ann")
     off = MovementClassifier("dbmm", random_state=0, n_augment=1, cv_folds=2)
     off.fit(*_data(("wave_right", "clap"), 3, seed=6))
     assert off.weights_.shape == (2,)
@@ -187,22 +187,25 @@ def test_codebook_condenses_each_class_and_add_class_keeps_the_others() -> None:
         "dbmm", random_state=0, n_augment=1, cv_folds=2, moving_pose=True, mp_codebook=16
     ).fit(windows, labels)
     arrays = clf.to_arrays()
-    counts = np.bincount(np.asarray(arrays["model_mp_class"]))
+    counts = np.bincount(np.asarray(arrays["moving_pose.train_class"]))
     assert counts.tolist() == [16, 16, 16]
     assert len(arrays["F"]) == sum(len(w) for w in windows)  # every frame still kept
     assert json.loads(str(arrays["params"]))["mp_codebook"] == 16
-    before = {
-        c: clf._fitted().mp_train[clf._fitted().mp_class == i] for i, c in enumerate(clf.classes_)
-    }
+    def member() -> MovingPoseMember:
+        m = clf._fitted().member("moving_pose")
+        assert isinstance(m, MovingPoseMember)
+        return m
+
+    before = {c: member().train[member().train_class == i] for i, c in enumerate(clf.classes_)}
     rng = np.random.default_rng(12)
     demos = [synthetic_window("circle_right", rng) for _ in range(3)]
     later = [synthetic_window("circle_right", rng) for _ in range(6)]
     clf.add_class("circle_right", demos)
-    model = clf._fitted()
+    model = member()
     for i, c in enumerate(clf.classes_):
         if c in before:
-            assert np.array_equal(model.mp_train[model.mp_class == i], before[c]), c
-    assert int((model.mp_class == clf.classes_.index("circle_right")).sum()) == 16
+            assert np.array_equal(model.train[model.train_class == i], before[c]), c
+    assert int((model.train_class == clf.classes_.index("circle_right")).sum()) == 16
     mp = clf.member_proba(later, "moving_pose")
     assert sum(clf.classes_[i] == "circle_right" for i in mp.argmax(axis=1)) >= 5
     back = MovementClassifier.from_arrays(clf.to_arrays())
@@ -223,4 +226,4 @@ def test_frame_distance_novelty_test_is_calibrated_when_on(
     assert set(t) == {"distance", "doubt", "density", "frame_distance"}
     assert 0.0 < t["frame_distance"] < np.inf
     # the other methods do not run the member: no frame-distance test for them
-    assert np.isinf(clf.with_method("svm")._fitted().nov_spread[0, 3])
+    assert np.isinf(clf.with_method("svm")._fitted().novelty.spread[0, 3])
