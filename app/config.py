@@ -12,7 +12,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from adapters.base import ConfigError
 from adapters.robot.naoqi import NaoqiSettings
@@ -105,12 +112,22 @@ class ImitationSettings(_Strict):
 
 
 class RecognitionSettings(_Strict):
+    """The movement classifier (``models.recognition.MovementClassifier``), as
+    ``app.recognition.classifier_from_settings`` builds it for the daemon and for
+    ``naomi eval``. The defaults are the product's; every other parameter defaults to
+    the classifier's own default."""
+
     method: Literal["dbmm", "svm", "nb"] = "dbmm"
-    mirror_one_armed: bool = Field(default=True, description="augment with the mirror image")
+    mirror: Literal["none", "one_armed", "all"] = Field(
+        default="one_armed",
+        description="movements also learned as their mirror image: none, those done "
+        "mostly with one arm, all (the former key mirror_one_armed: true/false is "
+        "accepted as one_armed/none)",
+    )
     moving_pose: bool = Field(
         default=True,
         description="the DBMM's third member: nearest neighbours of per-frame Moving Pose "
-        "descriptors (models.recognize)",
+        "descriptors (models.recognition.moving_pose)",
     )
     mp_codebook: int = Field(
         default=32,
@@ -119,6 +136,48 @@ class RecognitionSettings(_Strict):
         description="Moving Pose frames kept per movement, as k-means centres (0: every frame, "
         "much slower)",
     )
+    facing: bool = Field(default=True, description="normalise the body's facing")
+    proportions: bool = Field(default=False, description="standard bone lengths")
+    n_augment: int = Field(default=4, ge=0, le=100, description="variants per taught window")
+    C: float = Field(default=1.0, gt=0.0, description="SVM regularisation")
+    n_sub: int = Field(default=2, ge=0, le=20, description="DBMM sub-windows")
+    sub_fraction: float = Field(
+        default=0.9, gt=0.0, le=1.0, description="length of a DBMM sub-window (share)"
+    )
+    smoothing: float = Field(default=0.1, ge=0.0, lt=1.0, description="DBMM prior smoothing")
+    dynamic_weights: bool = Field(default=True, description="DBMM dynamic weight update")
+    known_recall: float = Field(
+        default=0.9, gt=0.0, le=1.0, description="share of known movements the unknown rule accepts"
+    )
+    cv_folds: int = Field(default=3, ge=2, le=20, description="folds of the held-out calibration")
+    n_components: int = Field(default=128, ge=1, le=4096, description="PCA size")
+    nb_pooling: float = Field(default=0.8, ge=0.0, le=1.0, description="NB variance pooling")
+    svm_view: tuple[str, ...] | None = Field(
+        default=None, description="feature blocks the SVM sees (null: all)"
+    )
+    nb_view: tuple[str, ...] | None = Field(
+        default=None, description="feature blocks the NB sees (null: all)"
+    )
+    mp_novelty: bool = Field(
+        default=False, description="the Moving Pose member's frame-distance unknown test"
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _former_mirror_key(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "mirror_one_armed" in data:
+            if "mirror" in data:
+                raise ValueError("give mirror or the former mirror_one_armed, not both")
+            data = dict(data)
+            data["mirror"] = "one_armed" if data.pop("mirror_one_armed") else "none"
+        return data
+
+    @field_validator("svm_view", "nb_view")
+    @classmethod
+    def _feature_blocks(cls, value: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        from models.recognition.extract import check_view
+
+        return check_view(value, "view")
 
 
 class LibrarySettings(_Strict):

@@ -113,11 +113,13 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Final, TextIO
+from typing import Final, TextIO
 
 import numpy as np
 from numpy.typing import NDArray
 
+from app.config import RecognitionSettings
+from app.recognition import CLASSIFIER_RATE_HZ, classifier_from_settings
 from models.body import FloatArray
 from models.datasets import (
     MSR_ACTIONS,
@@ -127,7 +129,7 @@ from models.datasets import (
     read_kinder_gator,
     read_msr_action3d,
 )
-from models.recognize import Method, MovementClassifier
+from models.recognition import Method, MovementClassifier
 
 METHODS: Final[tuple[Method, ...]] = ("svm", "nb", "dbmm")
 MSR_TRAIN_SUBJECTS: Final[tuple[int, ...]] = (1, 3, 5, 7, 9)
@@ -256,6 +258,24 @@ KG_UNKNOWN_MOTIONS: Final[tuple[str, ...]] = (
 )
 #: Augmented variants per Kinder-Gator training trial (each is also mirrored).
 KG_AUGMENT: Final[int] = 2
+#: The classifier on MSR Action3D (:func:`evaluate_msr`; 15 Hz): the settings above,
+#: every other parameter the classifier's default (no mirroring, every Moving Pose
+#: frame kept).
+MSR_SETTINGS: Final[RecognitionSettings] = RecognitionSettings(
+    mirror="none",
+    C=MSR_C,
+    dynamic_weights=MSR_DYNAMIC_WEIGHTS,
+    svm_view=MSR_SVM_VIEW,
+    nb_view=MSR_NB_VIEW,
+    moving_pose=MSR_MOVING_POSE,
+    mp_codebook=0,
+)
+#: The classifier on Kinder-Gator (:func:`evaluate_kinder_gator`, the learning curve;
+#: 30 Hz): every class mirrored (each participant chose the side), ``KG_AUGMENT``
+#: variants, every Moving Pose frame kept; the MSR settings otherwise untouched.
+KG_SETTINGS: Final[RecognitionSettings] = RecognitionSettings(
+    mirror="all", n_augment=KG_AUGMENT, moving_pose=KG_MOVING_POSE, mp_codebook=0
+)
 #: Numbers of training participants of the Kinder-Gator learning curve (besides all
 #: the other participants).
 KG_CURVE_SIZES: Final[tuple[int, ...]] = (3, 7, 11)
@@ -433,15 +453,28 @@ def _result_names(preds: dict[str, list[str]]) -> list[str]:
     return [m for m in ("svm", "nb", MOVING_POSE_RESULT, "dbmm") if m in preds]
 
 
-#: One fit-and-test job: the classifier's keyword arguments, training and test items.
-_Job = tuple[dict[str, Any], list["_Item"], list["_Item"]]
+@dataclass(frozen=True)
+class ClassifierSpec:
+    """What :func:`app.recognition.classifier_from_settings` makes a classifier from
+    (picklable, for the worker processes)."""
+
+    settings: RecognitionSettings
+    seed: int = 0
+    rate_hz: float = CLASSIFIER_RATE_HZ
+
+    def make(self) -> MovementClassifier:
+        return classifier_from_settings(self.settings, self.seed, rate_hz=self.rate_hz)
+
+
+#: One fit-and-test job: the classifier, training and test items.
+_Job = tuple[ClassifierSpec, list["_Item"], list["_Item"]]
 
 
 def _fit_and_predict(job: _Job) -> dict[str, list[str]]:
     """Train a classifier on the job's training items and predict its test items (every
     method; a top-level function, so that a worker process can run it)."""
-    params, train, test = job
-    clf = MovementClassifier(**params).fit(
+    spec, train, test = job
+    clf = spec.make().fit(
         [it.frames for it in train], [it.label for it in train], [it.subject for it in train]
     )
     return _predict_all(clf, [it.frames for it in test], _Silent(1), "")
@@ -518,19 +551,12 @@ def evaluate_msr(
         else _Silent(1)
     )
 
-    def make() -> MovementClassifier:
-        return MovementClassifier(
-            "dbmm",
-            random_state,
-            rate_hz=MSR_RATE_HZ,
-            facing=facing,
-            proportions=proportions,
-            C=MSR_C,
-            dynamic_weights=MSR_DYNAMIC_WEIGHTS,
-            svm_view=MSR_SVM_VIEW,
-            nb_view=MSR_NB_VIEW,
-            moving_pose=MSR_MOVING_POSE,
-        )
+    spec = ClassifierSpec(
+        MSR_SETTINGS.model_copy(update={"facing": facing, "proportions": proportions}),
+        random_state,
+        MSR_RATE_HZ,
+    )
+    make = spec.make
 
     report = Report("msr-action3d")
     clf = make().fit(
@@ -626,17 +652,11 @@ def load_kinder_gator(
     return items, extra
 
 
-def _kg_params(random_state: int, moving_pose: bool, standard: bool = False) -> dict[str, Any]:
-    """The Kinder-Gator classifier's keyword arguments."""
-    return {
-        "method": "dbmm",
-        "random_state": random_state,
-        "rate_hz": KG_RATE_HZ,
-        "mirror": "all",
-        "n_augment": KG_AUGMENT,
-        "proportions": standard,
-        "moving_pose": moving_pose,
-    }
+def _kg_spec(random_state: int, moving_pose: bool, standard: bool = False) -> ClassifierSpec:
+    """The Kinder-Gator classifier: ``KG_SETTINGS`` with or without the Moving Pose
+    member, with or without standard bone lengths."""
+    settings = KG_SETTINGS.model_copy(update={"moving_pose": moving_pose, "proportions": standard})
+    return ClassifierSpec(settings, random_state, KG_RATE_HZ)
 
 
 def evaluate_kinder_gator(
@@ -680,16 +700,16 @@ def evaluate_kinder_gator(
     bar: Progress = Progress(n_steps) if progress else _Silent(1)
 
     def make(standard: bool = False) -> MovementClassifier:
-        return MovementClassifier(**_kg_params(random_state, moving_pose, standard))
+        return _kg_spec(random_state, moving_pose, standard).make()
 
     report = Report("kinder-gator")
     if lopo:
         preds: dict[str, dict[int, str]] = {}
         folds = [[i for i, it in enumerate(items) if it.subject == p] for p in people]
-        params = _kg_params(random_state, moving_pose)
+        spec = _kg_spec(random_state, moving_pose)
         fold_preds = _run_jobs(
             [
-                (params, [it for it in items if it.subject != p], [items[i] for i in te])
+                (spec, [it for it in items if it.subject != p], [items[i] for i in te])
                 for p, te in zip(people, folds, strict=True)
             ],
             n_jobs,
@@ -807,7 +827,7 @@ def learning_curve_kinder_gator(
         raise ValueError("the learning curve needs children and at least two participants")
     plan = [(k, r) for k in sorted(set(sizes)) if 0 < k < len(people) - 1 for r in range(repeats)]
     plan.append((len(people) - 1, 0))
-    params = _kg_params(random_state, moving_pose)
+    spec = _kg_spec(random_state, moving_pose)
     jobs: list[_Job] = []
     sizes_of_jobs, messages = [], []
     for k, rep in plan:
@@ -816,7 +836,7 @@ def learning_curve_kinder_gator(
             rng = np.random.default_rng([random_state, k, rep, ci])
             chosen = set(rng.choice(others, size=k, replace=False).tolist())
             tr = [it for it in items if it.subject in chosen]
-            jobs.append((params, tr, [it for it in items if it.subject == child]))
+            jobs.append((spec, tr, [it for it in items if it.subject == child]))
             sizes_of_jobs.append(k)
             messages.append(f"{k} training participants, child {child}")
     n_steps = sum(1 + len(job[2]) for job in jobs)

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from adapters.messages import MovementInfo
 from app.config import AppConfig
+from app.recognition import CLASSIFIER_RATE_HZ, classifier_from_settings
 from app.store import Store, StoredMovement
 from fsm.commands import normalise_name
 from fsm.ports import Classification, Demo, Motion
@@ -48,8 +49,6 @@ DEMO_HEIGHTS: tuple[float, ...] = (1.15, 1.72)
 DEMO_REPS = 3
 #: Synthetic training windows per built-in movement for the classifier.
 TRAIN_PER_MOVEMENT = 40
-#: Frame rate the classifier is trained at (the synthetic users' and Kinect's 30 Hz).
-CLASSIFIER_RATE_HZ = 30.0
 #: Seconds the robot gets to reach a reproduction's first pose.
 LEAD_IN_S = 0.8
 #: Bumped when the way the library or its classifier is built changes (invalidates caches).
@@ -228,7 +227,7 @@ class MovementLibrary:
             for s in self.store.summaries()
         ]
         from models.features import FEATURES_VERSION
-        from models.recognize import FORMAT_VERSION
+        from models.recognition import FORMAT_VERSION
 
         payload = json.dumps(
             {
@@ -245,7 +244,7 @@ class MovementLibrary:
         return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
     def _load_or_train(self) -> Any:
-        from models.recognize import MovementClassifier
+        from models.recognition import MovementClassifier
 
         key = self._training_key()
         path = self._cache_path() / f"classifier-{key}.npz"
@@ -358,7 +357,7 @@ class MovementLibrary:
         def add() -> None:
             with self._clf_lock:
                 if self._classifier is None:
-                    self._classifier = new_classifier(self.cfg)
+                    self._classifier = classifier_from_settings(self.cfg.recognition)
                 elif name in self._classifier.classes_:  # taught again: the store replaced it
                     self._classifier.remove_class(name)
                 self._classifier.add_class(name, windows)
@@ -500,19 +499,6 @@ def build_builtin(store: Store, seed: int = 0) -> list[str]:
     return names
 
 
-def new_classifier(cfg: AppConfig, seed: int = 0) -> Any:
-    """An untrained classifier as the configuration asks."""
-    from models.recognize import MovementClassifier
-
-    return MovementClassifier(
-        method=cfg.recognition.method,
-        random_state=seed,
-        mirror="one_armed" if cfg.recognition.mirror_one_armed else "none",
-        moving_pose=cfg.recognition.moving_pose,
-        mp_codebook=cfg.recognition.mp_codebook,
-    )
-
-
 def train_classifier(store: Store, cfg: AppConfig, seed: int = 0) -> Any:
     """A classifier for every movement in ``store``: built-ins from many synthetic
     variations, learned movements from their demonstrations (augmented)."""
@@ -524,7 +510,7 @@ def train_classifier(store: Store, cfg: AppConfig, seed: int = 0) -> Any:
         for n in names
         if n in LIBRARY_MOVEMENTS and (s := store.get(n)) is not None and s.source == "builtin"
     ]
-    clf = new_classifier(cfg, seed)
+    clf = classifier_from_settings(cfg.recognition, seed, rate_hz=CLASSIFIER_RATE_HZ)
     if builtin:
         windows, labels = synthetic_dataset(builtin, TRAIN_PER_MOVEMENT, rng=seed)
         clf.fit(windows, labels)

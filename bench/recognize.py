@@ -70,17 +70,12 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from app.config import AppConfig  # noqa: E402
-from app.evaluate import (  # noqa: E402
-    MSR_C,
-    MSR_DYNAMIC_WEIGHTS,
-    MSR_MOVING_POSE,
-    MSR_NB_VIEW,
-    MSR_SVM_VIEW,
-)
-from app.library import TRAIN_PER_MOVEMENT, new_classifier  # noqa: E402
+from app.evaluate import MSR_SETTINGS  # noqa: E402
+from app.library import TRAIN_PER_MOVEMENT  # noqa: E402
+from app.recognition import classifier_from_settings  # noqa: E402
 from models.datasets import MSR_RATE_HZ, list_msr_action3d, read_msr_action3d  # noqa: E402
 from models.human import LIBRARY_MOVEMENTS, synthetic_dataset  # noqa: E402
-from models.recognize import MovementClassifier  # noqa: E402
+from models.recognition import MovementClassifier  # noqa: E402
 
 CLASSIFY_TARGET_MS = 5.0
 #: Codebook size of the condensed Moving Pose member measured beside a product default
@@ -112,16 +107,7 @@ def main() -> None:
             test_w.append(rec.frames)
             test_y.append(rec.label)
     t0 = time.perf_counter()
-    clf = MovementClassifier(
-        "dbmm",
-        random_state=0,
-        rate_hz=MSR_RATE_HZ,
-        C=MSR_C,
-        dynamic_weights=MSR_DYNAMIC_WEIGHTS,
-        svm_view=MSR_SVM_VIEW,
-        nb_view=MSR_NB_VIEW,
-        moving_pose=MSR_MOVING_POSE,
-    )
+    clf = classifier_from_settings(MSR_SETTINGS, 0, rate_hz=MSR_RATE_HZ)
     clf.fit(train_w, train_y, groups=train_g)
     fit_s = time.perf_counter() - t0
     lat = _classify_ms(clf, test_w)
@@ -186,11 +172,9 @@ def _library(override: dict[str, object] | None) -> _LibraryTimes:
     synthetic users: the median and p95 classify time (ms) of 48 other synthetic
     windows, and the seconds to teach "punch" (3 demonstrations; the median of 3 tries
     on restored copies)."""
-    cfg = AppConfig()
+    settings = AppConfig().recognition
     windows, labels = synthetic_dataset(LIBRARY_MOVEMENTS, TRAIN_PER_MOVEMENT, rng=0)
-    lib = new_classifier(cfg)
-    if override:
-        lib = MovementClassifier(**{**lib.get_params(), **override})
+    lib = classifier_from_settings(settings.model_copy(update=override or {}))
     t0 = time.perf_counter()
     lib.fit(windows, labels)
     fit_s = time.perf_counter() - t0

@@ -133,7 +133,7 @@ def test_learn_returns_once_stored_and_classify_waits_for_the_classifier(
     refit goes on behind it, and a question asked meanwhile waits for it."""
     import threading
 
-    from models.recognize import MovementClassifier
+    from models.recognition import MovementClassifier
 
     cfg = config_from_dict(
         {
@@ -261,7 +261,8 @@ def test_joint_space_movements_replay_their_own_columns(tmp_path: Path) -> None:
 def test_recognition_settings_choose_the_classifier_and_key_its_cache(tmp_path: Path) -> None:
     """``recognition.moving_pose`` / ``mp_codebook`` reach the classifier, and a cached
     classifier built with other settings is not reused."""
-    from app.library import new_classifier
+    from app.recognition import classifier_from_settings
+    from models.recognition import MovementClassifier
 
     def cfg(**recognition: object) -> AppConfig:
         return config_from_dict(
@@ -271,6 +272,9 @@ def test_recognition_settings_choose_the_classifier_and_key_its_cache(tmp_path: 
                 "recognition": recognition,
             }
         )
+
+    def new_classifier(c: AppConfig) -> MovementClassifier:
+        return classifier_from_settings(c.recognition)
 
     default = new_classifier(cfg())
     assert default.moving_pose and default.mp_codebook == 32
