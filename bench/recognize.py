@@ -3,7 +3,7 @@
 Data: MSR Action3D from the shared folder (``$NAOMI_SHARED_DATA`` or ``../shared/data``),
 the usual cross-subject split (train subjects 1 3 5 7 9, test 2 4 6 8 10). Measures:
 
-- ``fit``: ``MovementClassifier("dbmm").fit`` on the 284 training sequences (with their
+- ``fit``: the MSR classifier's ``fit`` on the 284 training sequences (with their
   augmented variants and the held-out calibration);
 - ``classify``: the median and 95th percentile of ``classify(window)`` per test window
   (DBMM: features of the whole window and of its sub-windows, both base classifiers,
@@ -15,44 +15,15 @@ the usual cross-subject split (train subjects 1 3 5 7 9, test 2 4 6 8 10). Measu
   well under a second;
 - accuracy of DBMM, SVM and NB on the test subjects (closed set).
 
-Prints one line. Measured (2 shared cores, load average ≈ 5; before → after this
-round of changes): fit 23.7 s; classify 2.9 → 4.1 ms median (p95 10.9; the same CPU
-time per window as before, 4.0 ms vs 3.9 ms for a 5 s window of the library, measured
-single-threaded — the difference is the load); add_class on MSR (19 → 20 actions)
-1–1.6 → 2.2 s wall, 1.0 s CPU (``C`` = 0.1 there: softer margins, so most one-vs-rest
-SVMs must be retrained); on the default library 0.79 s wall, 0.5 s CPU (was 0.75 s).
-With the MSR feature views of :mod:`app.evaluate` (load average ≈ 1–3): fit 10.5 s;
-classify 2.9 ms median (p95 3.2); add_class 0.82 s on MSR, 0.39 s on the default
-library (which keeps every block for both members). With the Moving Pose NN as the
-third member on MSR (``app.evaluate.MSR_MOVING_POSE``; one BLAS thread, load ≈ 1, two
-runs): fit 7.9–8.3 s; classify 6.5–7.0 ms median (p95 8.5–9.0; 2.9 ms without the
-member) — over the 5 ms target on MSR; add_class 0.66–0.71 s on MSR, 0.40–0.43 s on
-the default library; accuracy on this 19-action split DBMM 92.7 %, SVM 84.9 %, NB
-78.8 %, Moving Pose NN 91.5 %. The default library (product default, member off):
-classify 4.2 ms median; with the member switched on: classify 88–92 ms median,
-add_class 0.49 s — why it stays off there.
-
 The verdicts are the product's: ``classify`` and ``add_class`` of the default library's
-classifier as :func:`app.library.new_classifier` makes it (the product default); the
-same library without the Moving Pose member is printed beside it, and the MSR figures
-(with the member when ``MSR_MOVING_POSE``) are information only. Measured (one BLAS
-thread, load ≈ 1, two runs): product default (member off) classify 4.08–4.42 ms
-median (p95 4.81), add_class 0.52–0.55 s — both met; with the member condensed to 32
-k-means centres per class (``mp_codebook=32``, single-precision distances): classify
-5.43–5.74 ms median (p95 5.73–7.24) — not under 5 ms, so not the default — add_class
-0.53–0.61 s; 64 centres in double precision 6.20 ms, add_class 1.04 s (before
-add_class stopped rescaling the unchanged classes' frames). MSR with the full member
-(information): classify 7.8–10.9 ms median (the machine's load varied), add_class
-0.84–1.47 s, accuracy DBMM 92.7 %, Moving Pose NN 91.5 %.
+classifier as :func:`app.recognition.classifier_from_settings` makes it from the
+default ``recognition`` settings; the same library without the Moving Pose member (or,
+when the product default has none, with it condensed to ``CODEBOOK`` centres) is printed
+beside it, and the MSR figures (``app.evaluate.MSR_SETTINGS``) are information only.
+Prints one line; what it printed over time: ``docs/results-recognition.md``. Run it
+with one BLAS thread, as those measurements were::
 
-After the window features' per-frame work was shared by the DBMM's steps
-(:mod:`models.features`; one BLAS thread, load ≈ 1.5): without the member classify
-2.42 ms median (p95 2.64), add_class 0.39 s; with 32 centres per class 3.27 ms (p95
-3.62), add_class 0.41 s — now under the target, so the product default turns the
-member on with 32 centres (``recognition.moving_pose`` / ``mp_codebook``), and the
-line prints the library without the member beside it.
-
-    .venv/bin/python bench/recognize.py
+    OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 .venv/bin/python bench/recognize.py
 """
 
 from __future__ import annotations
@@ -192,7 +163,7 @@ def _library(override: dict[str, object] | None) -> _LibraryTimes:
         moving_pose=lib.moving_pose,
         codebook=lib.mp_codebook,
         size=sum(lib.training_size().values()),
-        frames=len(arrays["model_mp_train"]),
+        frames=len(arrays.get("moving_pose.train", ())),
         fit_s=fit_s,
         classify_ms=statistics.median(lat),
         p95_ms=float(np.percentile(lat, 95)),

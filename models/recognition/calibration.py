@@ -4,7 +4,10 @@ scores of every member, and the temperature of each member's softmax.
 Every training source is scored by models fitted without its group (with ``groups`` =
 the participant, as a new person's window would be); augmented variants always stay
 with their source. The temperatures, the DBMM weights and the unknown rule are fitted
-on these held-out scores.
+on these held-out scores. A member's posterior is the softmax of its scores times a
+temperature fitted by maximum likelihood on them (temperature scaling, Guo et al.
+2017): calibrated probabilities from one fit, where ``SVC(probability=True)`` would
+refit five Platt models.
 """
 
 from __future__ import annotations

@@ -516,27 +516,26 @@ class MovementClassifier:
             frames, frame_class = self._training.frames_of(y, rows)
         else:
             frames, frame_class = np.empty((0, moving_pose_size())), np.empty(0, dtype=np.int64)
-        return FitData(Xs, y, k, space, frames, frame_class)
+        return FitData(Xs, y, k, space, space.embed(Xs), frames, frame_class)
 
     def _fit_members(
         self, rows: IntArray | None, y: IntArray, k: int
-    ) -> tuple[FeatureSpace, tuple[DbmmMember, ...], FloatArray]:
-        """Feature space and members fitted from scratch on training ``rows`` (None:
-        all) labelled ``y`` in 0..k−1; also the standardised rows."""
+    ) -> tuple[tuple[DbmmMember, ...], FitData]:
+        """Members fitted from scratch, in a feature space fitted on training ``rows``
+        (None: all) labelled ``y`` in 0..k−1; also what they were fitted on."""
         X = self._training.X if rows is None else self._training.X[rows]
         space = fit_space(X, self.n_components, self.random_state)
-        Xs = space.standardise(X)
-        data = self._fit_data(space, Xs, y, k, rows)
-        return space, tuple(m.fit(data) for m in self.build_members()), Xs
+        data = self._fit_data(space, space.standardise(X), y, k, rows)
+        return tuple(m.fit(data) for m in self.build_members()), data
 
     def _fit_full(self, y: IntArray, k: int) -> FittedState:
-        space, members, Xs = self._fit_members(None, y, k)
+        members, data = self._fit_members(None, y, k)
         return FittedState(
-            space=space,
+            space=data.space,
             members=members,
             # uniform until the held-out calibration sets them (none without folds)
             mixture=DbmmMixture.uniform(len(members), self.smoothing, self.dynamic_weights),
-            nearest=self._nearest(space.embed(Xs), y, k),
+            nearest=self._nearest(data.embedding, y, k),
             novelty=NoveltyRule(),
         )
 
@@ -561,7 +560,7 @@ class MovementClassifier:
         return dataclasses.replace(
             old,
             members=tuple(m.update(data, change) for m in old.members),
-            nearest=self._nearest(space.embed(Xs), y, k),
+            nearest=self._nearest(data.embedding, y, k),
         )
 
     def _calibrate(self, state: FittedState, y: IntArray, k: int) -> FittedState:
@@ -574,10 +573,10 @@ class MovementClassifier:
         def score_fold(
             train: IntArray, test: IntArray, present: IntArray
         ) -> tuple[list[FloatArray], FloatArray]:
-            space, members, _ = self._fit_members(
+            members, data = self._fit_members(
                 train, np.searchsorted(present, y[train]).astype(np.int64), len(present)
             )
-            Xs = space.standardise(t.X[test])
+            Xs = data.space.standardise(t.X[test])
             frames = [t.frames_of_row(int(r)) for r in test] if self._uses_frames else []
             obs = Observations(Xs[:, None, :], frames, 0, 1.0)
             scores = [m.scores(obs)[:, -1, :] for m in members]

@@ -102,7 +102,9 @@ class NaiveBayesMember:
     ) -> NaiveBayesMember:
         Xs, y, k = data.features, data.y, data.k
         n = len(Xs)
-        Z = (Xs @ pproj + poff) / np.sqrt(pvar)
+        # without a view the basis is the space's embedding, already computed
+        scores = data.embedding if self.view is None else Xs @ pproj + poff
+        Z = scores / np.sqrt(pvar)
         if k >= 2 and n > k:
             scal = lda_scalings(Z, y, k)[:, : min(k - 1, Z.shape[1])]
         else:

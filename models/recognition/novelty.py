@@ -17,7 +17,10 @@ Each test value v becomes (v − loc) / spread, with loc the median and loc + sp
 ``NORM_QUANTILE`` quantile of its held-out values (spread floored by ``SPREAD_FLOOR``;
 infinite spread: test off). A window's novelty is the largest of them; its threshold is
 the ``known_recall`` quantile of the held-out novelty of known windows. The rule has
-one row per method (``METHOD_ROWS``).
+one row per method (``METHOD_ROWS``). With fewer than ``MIN_CALIBRATION`` held-out
+sources the rule stays uncalibrated: the distance test alone at
+``DEFAULT_THRESHOLD``. Incremental changes keep the rule; only the class scales are
+recomputed.
 """
 
 from __future__ import annotations

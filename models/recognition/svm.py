@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from models.body import FloatArray
 from models.recognition.extract import view_mask
 from models.recognition.members import as_float, scalar
-from models.recognition.types import Arrays, Change, FeatureSpace, FitData, IntArray, Observations
+from models.recognition.types import Arrays, Change, FitData, IntArray, Observations
 
 #: Incremental SVM refits start from the windows whose margin under the previous
 #: solution is below this (the support vectors, margin < 1, and a little more).
@@ -104,7 +104,7 @@ class SvmMember:
                     coef[c], intercept[c] = self._fit_binary(Xsvm, data.y, c, (old[0], old[1]))
                 else:
                     # a new or grown class: start from the likely support vectors
-                    seed = self._seed_rows(Xsvm, data.y, c, data.space)
+                    seed = self._seed_rows(Xsvm, data, c)
                     coef[c], intercept[c] = self._fit_binary(Xsvm, data.y, c, seed=seed)
         return dataclasses.replace(self, coef=coef, intercept=intercept)
 
@@ -177,15 +177,14 @@ class SvmMember:
             active = np.union1d(active, worst[: max(WORKING_SET_SEED, active.size // 2)])
         return train(slice(None))
 
-    def _seed_rows(
-        self, Xs: FloatArray, y: IntArray, c: int, space: FeatureSpace
-    ) -> NDArray[np.intp]:
-        """Likely support vectors of class ``c``'s SVM: the rows inside the margin of
-        the same SVM trained in the PCA embedding of ``space`` (q values instead of D:
-        a few milliseconds)."""
+    def _seed_rows(self, Xs: FloatArray, data: FitData, c: int) -> NDArray[np.intp]:
+        """Likely support vectors of class ``c``'s SVM on its inputs ``Xs`` (n, D): the
+        rows inside the margin of the same SVM trained in the PCA embedding of the
+        feature space (q values instead of D: a few milliseconds)."""
         from sklearn.svm import LinearSVC
 
-        E = Xs @ space.emb_proj + space.emb_offset
+        y, space = data.y, data.space
+        E = data.embedding if self.view is None else Xs @ space.emb_proj + space.emb_offset
         t = (y == c).astype(np.int64)
         svm = LinearSVC(
             C=self.C,

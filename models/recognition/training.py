@@ -242,14 +242,14 @@ class TrainingSet:
         Returns
         -------
         frames : (f, P)
+            Not a copy when ``rows`` is None: do not modify.
         frame_class : (f,)
         """
+        if rows is None:  # every frame: no copy
+            return self.frames, y[self.frame_row].astype(np.int64)
         n_rows = len(self.label)
         local = np.full(n_rows, -1, dtype=np.int64)
-        if rows is None:
-            local[:] = np.arange(n_rows)
-        else:
-            local[rows] = np.arange(len(rows))
+        local[rows] = np.arange(len(rows))
         keep = local[self.frame_row] >= 0
         frames: FloatArray = self.frames[keep]
         return frames, y[local[self.frame_row[keep]]].astype(np.int64)

@@ -88,6 +88,8 @@ class FitData:
         Number of classes.
     space : FeatureSpace
         The space ``features`` are in.
+    embedding : (n, q)
+        The rows in the space's PCA embedding (``space.embed(features)``).
     frames : (f, P)
         Raw per-frame descriptors (:func:`models.features.moving_pose`) of the rows'
         frames, empty (0, P) unless a member uses frames.
@@ -99,6 +101,7 @@ class FitData:
     y: IntArray
     k: int
     space: FeatureSpace
+    embedding: FloatArray
     frames: FloatArray
     frame_class: IntArray
 
