@@ -71,6 +71,7 @@ from models.recognition.novelty import (
     TESTS,
     NearestTraining,
     NoveltyRule,
+    calibrate_rule,
     class_scales,
 )
 from models.recognition.space import fit_space
@@ -609,32 +610,22 @@ class MovementClassifier:
         self, state: FittedState, ho: HeldOut, probs: list[FloatArray]
     ) -> NoveltyRule:
         names = [m.name for m in state.members]
-        density = -ho.density
-        if "moving_pose" in names:
-            # the Moving Pose member's nearest-frame distance: minus its best class score
-            frame_dist = -ho.scores[names.index("moving_pose")].max(axis=1)
-        else:
-            frame_dist = density * np.nan
-        rule = state.novelty
+        # the Moving Pose member's nearest-frame distance: minus its best class score
+        frame_scores = ho.scores[names.index("moving_pose")] if "moving_pose" in names else None
         posteriors: list[tuple[Method, FloatArray]] = [
             ("svm", probs[names.index("svm")]),
             ("nb", probs[names.index("nb")]),
             ("dbmm", state.mixture.static_batch(probs)),
         ]
-        for method, p in posteriors:
-            pred = p.argmax(axis=1)
-            dist = np.array(
-                [
-                    state.nearest.distance(state.nearest.embedding[i], c, train_rows)
-                    for i, c, train_rows in zip(ho.rows, pred, ho.train_rows, strict=True)
-                ]
-            )
-            values = np.stack([dist, 1.0 - p.max(axis=1), density, frame_dist], axis=1)
-            on = np.ones(len(TESTS), dtype=bool)
-            # the frame-distance test only for the DBMM, which runs the member
-            on[TESTS.index("frame_distance")] = self._frame_test() and method == "dbmm"
-            rule = rule.calibrated(method, values, on, self.known_recall)
-        return rule
+        return calibrate_rule(
+            state.novelty,
+            state.nearest,
+            ho,
+            posteriors,
+            None if frame_scores is None else -frame_scores.max(axis=1),
+            frame_test="dbmm" if self._frame_test() else None,
+            known_recall=self.known_recall,
+        )
 
     # ------------------------------------------------------------------ inference
 

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from models.body import FloatArray
+from models.recognition.calibration import HeldOut
 from models.recognition.members import as_float, as_int
 from models.recognition.types import Arrays, BoolArray, IntArray, Method
 
@@ -225,3 +226,52 @@ class NoveltyRule:
         return cls(
             as_float(arrays, "loc"), as_float(arrays, "spread"), as_float(arrays, "threshold")
         )
+
+
+def calibrate_rule(
+    rule: NoveltyRule,
+    nearest: NearestTraining,
+    held_out: HeldOut,
+    posteriors: Sequence[tuple[Method, FloatArray]],
+    frame_distance: FloatArray | None,
+    *,
+    frame_test: Method | None,
+    known_recall: float,
+) -> NoveltyRule:
+    """The rule calibrated on the held-out sources.
+
+    Parameters
+    ----------
+    rule : NoveltyRule
+        The rule to start from (rows not in ``posteriors`` are kept).
+    nearest : NearestTraining
+        The full model's embedded training rows: each held-out source's distance test
+        looks only at the training rows of the fold that scored it.
+    held_out : HeldOut
+        Held-out rows, their folds' training rows and NB densities.
+    posteriors : sequence of (method, (n, K))
+        Each method's held-out full-window posteriors (for the DBMM, the static mixture).
+    frame_distance : (n,) or None
+        The frame-distance test's held-out values (None: no member gives them).
+    frame_test : method or None
+        The method whose rule includes the frame-distance test.
+    known_recall : float
+        Share of the held-out known windows each method's threshold accepts.
+    """
+    density = -held_out.density
+    frames = density * np.nan if frame_distance is None else frame_distance
+    for method, p in posteriors:
+        pred = p.argmax(axis=1)
+        dist = np.array(
+            [
+                nearest.distance(nearest.embedding[i], c, train_rows)
+                for i, c, train_rows in zip(
+                    held_out.rows, pred, held_out.train_rows, strict=True
+                )
+            ]
+        )
+        values = np.stack([dist, 1.0 - p.max(axis=1), density, frames], axis=1)
+        on = np.ones(len(TESTS), dtype=bool)
+        on[TESTS.index("frame_distance")] = method == frame_test
+        rule = rule.calibrated(method, values, on, known_recall)
+    return rule
