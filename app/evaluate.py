@@ -37,73 +37,8 @@ the novelty score against the known movements.
 
 Everything is deterministic (``random_state``). Progress goes to stderr.
 
-**Measured** (``naomi eval``, this code, 2 shared cores; before → after the held-out
-unknown rule, NB variance pooling and the inner-CV settings ``MSR_C`` /
-``MSR_DYNAMIC_WEIGHTS``):
-
-- MSR Action3D cross-subject (80 s): SVM 85.3 → 87.5 %, NB 77.3 → 83.2 %, DBMM
-  85.3 → 87.5 % — not above the SVM nor the published 89.5 % (see
-  :mod:`models.recognize`). Unknown actions (a quarter of the actions held out in
-  turn), DBMM: false accepts 90 → 79.5 %, wrong rejections 7.9 % (operating point:
-  90 % known recall), ROC AUC 0.804, false accepts at 90 % known recall 75.5 % (SVM
-  0.794 / 75.8 %, NB 0.770 / 72.5 %). MSR's unknown actions are arm movements much
-  like the known ones; nothing here comes near the 5 % target on it.
-- MSR Action3D with the inner-CV feature views ``MSR_SVM_VIEW`` / ``MSR_NB_VIEW``
-  (55 s): SVM 86.8 %, NB 79.9 %, DBMM 87.5 % — the DBMM now above both members, but
-  not above 89.5 % nor its former 87.5 %. Unknown actions, DBMM: false accepts
-  82.8 %, wrong rejections 7.3 %, ROC AUC 0.807, false accepts at 90 % known recall
-  69.6 % (SVM 0.812 / 69.6 %, NB 0.776 / 68.1 %).
-- MSR Action3D with the Moving Pose NN as the DBMM's third member
-  (``MSR_MOVING_POSE``, chosen by inner cross-validation; 53 s): SVM 86.8 %, NB
-  79.9 %, Moving Pose NN 89.4 %, DBMM **91.2 %** — above every member and the
-  published 89.5 % (the member is right on 19 of the 36 test sequences the SVM gets
-  wrong, wrong on 12 it gets right). Unknown actions, DBMM: false accepts 79.5 %,
-  wrong rejections 7.2 %, ROC AUC 0.820, false accepts at 90 % known recall 66.7 %
-  (SVM 0.812 / 69.6 %, NB 0.776 / 68.1 %).
-- Kinder-Gator, without the Moving Pose member (11 min): leave-one-participant-out
-  children SVM 70.5 %, NB 66.5 %,
-  DBMM 71.4 → 73.2 %; adults 71.4 / 71.0 / 75.0 %; trained on the adults, tested on the
-  children 53.6 / 56.2 / 60.3 % (standard bone lengths 58.0 / 58.0 / 62.9 %).
-  Unknown movements, DBMM (trained on the adults, tested on the children): false
-  accepts 43 → 17.7 % (full-body motions 6.9 %, held-out upper-body classes 46.9 %),
-  wrong rejections 32.3 % — three times the calibrated 10 %, because the operating
-  point is calibrated on held-out *adults* and children's movements look less like
-  the adults' (a third of the accepted known ones are misclassified anyway); ROC AUC
-  0.852, false accepts at 90 % known recall 37.9 %.
-- Kinder-Gator with the Moving Pose NN as the DBMM's third member (``KG_MOVING_POSE``,
-  the MSR settings untouched, every training frame kept; 51 min, one thread):
-  leave-one-participant-out children SVM 70.5 %, NB 66.5 %, Moving Pose NN 73.7 %,
-  DBMM **75.9 %** (was 73.2 %); adults 71.4 / 71.0 / 82.1 / 77.7 % (was 75.0 %) — the
-  member alone beats the mixture on the adults; trained on the adults, tested on the
-  children 53.6 / 56.2 / 65.6 / **67.9 %** (was 60.3 %), standard bone lengths 58.0 /
-  58.0 / 63.8 / 67.9 % (was 62.9 %). Still far under the 90 % target. Unknown
-  movements, DBMM: false accepts 17.1 % (full-body motions 5.4 %, held-out upper-body
-  classes 48.7 %), wrong rejections 36.3 %, ROC AUC 0.830 (was 0.852), false accepts
-  at 90 % known recall 46.9 % (was 37.9 %): no better at rejection (why not examined).
-  The "was" figures are the measurement above, not re-run; SVM and NB, which the
-  member does not touch, came out identical.
-- Kinder-Gator, the same run without leave-one-participant-out (``--no-lopo``, 15 min)
-  after the DBMM's sub-windows came to share the whole window's per-frame work
-  (:mod:`models.features`): adults → children the same (53.6 / 56.2 / 65.6 / 67.9 %),
-  unknown movements the same (DBMM false accepts 17.1 %, wrong rejections 36.3 %, AUC
-  0.830), now by kind: full-body motions AUC 0.898 (5.4 % accepted), held-out
-  upper-body classes AUC 0.645 (48.7 % accepted; SVM 0.661, NB 0.647). The new
-  upper-body movements are other arm movements much like the known ones; the novelty
-  score hardly tells them apart, whatever the threshold. MSR Action3D re-run: all
-  figures as above.
-- Kinder-Gator re-run with this code (``--no-rejection --jobs 2``: 25 min, the folds
-  two at a time): leave-one-participant-out children SVM / NB / Moving Pose NN / DBMM
-  70.5 / 66.5 / 73.7 / 75.9 % (the same), adults 71.4 / 71.0 / 82.1 / 78.1 % (DBMM was
-  77.7 %), adults → children the same.
-- Learning curve (``--curve``, 19 min, the two-member DBMM of the measurement without
-  the member above): children trained on 3 / 7 / 11 / all 15 other
-  participants: DBMM 53.6 / 63.8 / 71.4 / 73.2 % (SVM 51.8 / 61.8 / 68.3 / 70.5 %, NB
-  54.5 / 62.7 / 68.1 / 66.5 %). The gain per added participant shrinks (+2.6 points per
-  participant from 3 to 7, +1.9 from 7 to 11, +0.45 from 11 to 15). A logarithmic fit
-  through the four points, 39.7 + 12.7 · ln k, reaches 90 % at about 53 participants,
-  and the last step is already under half that fit's slope there — the whole
-  Kinder-Gator has 20 participants. With these methods, 90 % on children needs far
-  more people than the dataset holds.
+What these protocols measured, when and with which settings:
+``docs/results-recognition.md``.
 """
 
 from __future__ import annotations
@@ -137,53 +72,23 @@ MSR_TEST_SUBJECTS: Final[tuple[int, ...]] = (2, 4, 6, 8, 10)
 KG_RATE_HZ: Final[float] = 30.0
 #: Published cross-subject accuracy to beat on MSR Action3D (Lie group, CVPR 2014).
 MSR_BAR: Final[float] = 0.895
-#: SVM regularisation on MSR Action3D, chosen by leave-one-subject-out cross-validation
-#: over the five *training* subjects (linear SVM accuracy for C = 0.01, 0.03, 0.1, 1,
-#: 10: 82.6, 84.4, 86.9, 85.8, 85.8 %); the test subjects played no part.
+# The MSR Action3D settings below were each chosen by leave-one-subject-out
+# cross-validation over the five *training* subjects (the test subjects played no
+# part); the numbers behind them are in docs/results-recognition.md.
+#: SVM regularisation on MSR Action3D.
 MSR_C: Final[float] = 0.1
-#: DBMM settings on MSR Action3D, chosen the same way (DBMM accuracy, inner CV, with
-#: ``C = MSR_C``; best over smoothing 0.1/0.3 and the dynamic weight update on/off):
-#: sub-windows (n_sub, fraction) (0, –) 84.7 %, (2, 0.9) 85.4 %, (2, 0.7) 84.7 %,
-#: (4, 0.7) 84.4 %, (4, 0.5) 83.7 %, (6, 0.5) 83.0 %; at (2, 0.9) the dynamic weight
-#: update 85.1 % with, 85.4 % without. SVM 85.1 %, NB 78.4 % on the same folds.
+#: The DBMM's dynamic weight update on MSR Action3D.
 MSR_DYNAMIC_WEIGHTS: Final[bool] = False
 #: Feature views of the two DBMM members on MSR Action3D (blocks of
-#: :func:`models.features.feature_blocks`), chosen the same way so that the SVM and NB
-#: see different features and err on different windows (inner-CV accuracy SVM / NB /
-#: DBMM): both on all blocks 85.2 / 78.5 / 85.6 %; SVM all, NB on ``hod`` 85.2 / 72.2 /
-#: 86.3 %, on ``covariance`` 85.2 / 59.2 / 85.6 %, on ``covariance`` + ``hod`` 85.2 /
-#: 75.4 / 85.6 %, on all but ``hod`` 85.2 / 71.5 / 85.6 %, on ``speed`` + ``hod`` 85.2 /
-#: 78.9 / 87.0 %, on ``speed`` + ``fourier`` + ``hod`` 85.2 / 82.7 / 86.3 %, adding
-#: ``pose_std`` 85.2 / 82.4 / 85.9 %; SVM on all but ``hod``, NB on ``hod`` 83.8 / 72.2 /
-#: 87.0 %, on ``speed`` + ``hod`` 83.8 / 78.9 / **88.0 %** (kept), on ``speed`` +
-#: ``fourier`` + ``hod`` 83.8 / 82.7 / 87.7 %, on ``pose_mean`` + ``speed`` + ``hod``
-#: 83.8 / 81.3 / 87.3 %; SVM on ``pose_*`` + ``fourier`` + ``covariance``, NB on
-#: ``speed`` + ``hod`` 79.2 / 78.9 / 86.3 %; SVM on ``pose_*`` + ``speed`` + ``fourier``,
-#: NB on ``covariance`` + ``hod`` 83.5 / 75.4 / 85.9 %; SVM on ``hod``, NB on the rest
-#: 72.5 / 71.5 / 77.5 %. The kept pair costs the SVM alone 1.4 points. With it, the
-#: DBMM settings above still hold (DBMM inner CV: no sub-windows 86.3 %, dynamic weight
-#: update 87.0 %, smoothing 0.3 88.0 %); a three-level HOD pyramid (1, 2, 4) as in
-#: Gowayyed et al. gave 88.4 % (NB on ``hod`` alone 72.2 → 75.7 %) — one sequence, not
-#: adopted: the feature vector is shared with the product default, whose all-block SVM
-#: it costs 1.8 points (:mod:`models.features`).
+#: :func:`models.features.feature_blocks`), so that the SVM and NB see different
+#: features and err on different windows.
 MSR_SVM_VIEW: Final[tuple[str, ...]] = ("pose_mean", "pose_std", "speed", "fourier", "covariance")
 MSR_NB_VIEW: Final[tuple[str, ...]] = ("speed", "hod")
 #: Third DBMM member on MSR Action3D: naive-Bayes nearest neighbour on per-frame Moving
-#: Pose descriptors (``moving_pose`` of :mod:`models.recognize`), chosen the same way —
-#: leave-one-subject-out over the five training subjects, with the views above (SVM /
-#: NB / Moving Pose / DBMM): without it 83.8 / 78.9 / – / 88.0 %, with it 83.8 / 78.9 /
-#: 89.4 / **91.9 %**; the member is right on 29 of the 284 sequences the SVM gets
-#: wrong (and wrong on 13 the SVM gets right). Other third members measured the same
-#: way and not kept: 1-NN DTW on the body-frame joint trajectories 71.8 % (right on 19
-#: of the SVM's errors, wrong on 53 of its successes); an MLP on the standardised
-#: window features (one hidden layer of 256, alpha 1, with the augmented variants)
-#: 84.2 % (17 / 16) — hardly different from the SVM.
+#: Pose descriptors (:mod:`models.recognition.moving_pose`).
 MSR_MOVING_POSE: Final[bool] = True
-#: The Moving Pose NN member on Kinder-Gator (``evaluate_kinder_gator``), with the
-#: settings chosen on MSR Action3D, every training frame kept (nothing tuned on
-#: Kinder-Gator): DBMM leave-one-participant-out children 73.2 → 75.9 %, adults 75.0 →
-#: 77.7 %, adults → children 60.3 → 67.9 % (module docstring); the unknown rule did
-#: not gain (its ROC is worse). The evaluation then takes 51 min instead of 11.
+#: The Moving Pose member on Kinder-Gator (``evaluate_kinder_gator``), with the settings
+#: chosen on MSR Action3D and every training frame kept (nothing tuned on Kinder-Gator).
 KG_MOVING_POSE: Final[bool] = True
 #: Name of the Moving Pose member's result in the report (not a ``method``: its
 #: accuracy is the arg-max of :meth:`MovementClassifier.member_proba`).

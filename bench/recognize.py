@@ -138,11 +138,11 @@ class _LibraryTimes:
 
 
 def _library(override: dict[str, object] | None) -> _LibraryTimes:
-    """The default library's classifier (``app.library.new_classifier``, the product
-    default; ``override``: other parameters) fitted on the built-in movements'
-    synthetic users: the median and p95 classify time (ms) of 48 other synthetic
-    windows, and the seconds to teach "punch" (3 demonstrations; the median of 3 tries
-    on restored copies)."""
+    """The default library's classifier (``app.recognition.classifier_from_settings`` of
+    the default ``recognition`` settings, the product default; ``override``: other
+    settings) fitted on the built-in movements' synthetic users: the median and p95
+    classify time (ms) of 48 other synthetic windows, and the seconds to teach "punch"
+    (3 demonstrations; the median of 3 tries on restored copies)."""
     settings = AppConfig().recognition
     windows, labels = synthetic_dataset(LIBRARY_MOVEMENTS, TRAIN_PER_MOVEMENT, rng=0)
     lib = classifier_from_settings(settings.model_copy(update=override or {}))

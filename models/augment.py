@@ -19,9 +19,9 @@ into several plausible variants:
   right swapped and reflected through the body's sagittal plane — for one-armed
   movements that may be done with either arm.
 
-On MSR Action3D the crops matter most (cross-subject accuracy +2 points); time warp,
-speed and amplitude changes are small and keep the variants realistic.
-All randomness comes from the ``numpy.random.Generator`` passed in.
+Time warp, speed and amplitude changes are small and keep the variants realistic (what
+each contributed: ``docs/results-recognition.md``). All randomness comes from the
+``numpy.random.Generator`` passed in.
 """
 
 from __future__ import annotations

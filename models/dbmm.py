@@ -108,10 +108,27 @@ def dbmm(
 ) -> DbmmResult:
     """Run the DBMM recursion over S steps.
 
-    ``step_probs`` (S, N, K): posterior of each of N classifiers over K classes at each
-    step; ``weights`` (N,): the static weights (summing to 1); ``smoothing`` α in
-    [0, 1): additive smoothing of the prior; ``update``: dynamic weight update;
-    ``w_min``: bound of the dynamic weights (ignored for N = 1).
+    Parameters
+    ----------
+    step_probs : (S, N, K)
+        Posterior of each of N classifiers over K classes at each step.
+    weights : (N,)
+        The static weights (normalised to sum to 1).
+    smoothing : float
+        Additive smoothing α of the prior, in [0, 1).
+    update : bool
+        Dynamic weight update.
+    w_min : float
+        Bound of the dynamic weights (ignored for N = 1).
+
+    Returns
+    -------
+    DbmmResult
+
+    Raises
+    ------
+    ValueError
+        Naming the argument with the wrong shape or value.
     """
     p = np.asarray(step_probs, dtype=np.float64)
     if p.ndim != 3 or 0 in p.shape:

@@ -21,16 +21,12 @@ one vector of :func:`feature_size` values whatever T is:
    every bone along its measured direction but of a standard length
    (:func:`standard_proportions`, the skeleton normalisation of Zanfir et al., "The
    Moving Pose", ICCV 2013), so that a child's relatively shorter forearms and larger
-   head do not look like another posture. Measured on Kinder-Gator (20 classes, DBMM):
-   trained on the adults, tested on the children 57.6 % → 62.5 % with it; but
-   leave-one-participant-out on children (children in the training data) 72.3 % →
-   67.9 % (4 folds), and MSR Action3D about the same — hence off by default.
+   head do not look like another posture (off by default; see
+   ``docs/results-recognition.md``).
 3. **Per-frame descriptors** (:func:`frame_descriptors`): positions of the 14 other
    joints; elbow flexion, shoulder elevation and azimuth, hip and knee flexion angles.
    Their speeds (body units or radians per second at ``rate_hz``) come from a central
-   difference of a lightly smoothed (σ = 50 ms) trajectory. (σ = 100 ms resists sensor
-   jitter better but cost 2 points on MSR Action3D at 15 Hz and gained nothing on
-   Kinder-Gator.)
+   difference of a lightly smoothed (σ = 50 ms) trajectory.
 4. **Statistics over time** (the *blocks*, :func:`feature_blocks`), computed on the
    descriptors resampled to ``N_SAMPLES`` samples, so that window length does not
    change the vector (only the movement does):
@@ -48,34 +44,21 @@ one vector of :func:`feature_size` values whatever T is:
      length, normalised, per pyramid segment; it describes *how* a joint moves,
      independently of the speed.
 
-   The blocks have very different sizes; :mod:`models.recognize` standardises each
-   feature and weighs each block equally.
+   The blocks have very different sizes; :mod:`models.recognition.space` standardises
+   each feature and weighs each block equally.
 
-Measured (MSR Action3D, bench/recognize.py): ≈1 ms per window of 60 frames.
-:func:`subwindow_features_of` (the DBMM's steps: two sub-windows and the whole window)
+:func:`subwindow_features_of` (the DBMM's steps: sub-windows and the whole window)
 does the per-frame work — smoothing, descriptors, speeds, displacement directions —
 once for the whole window and slices it for each step (a sub-window's speeds and
-smoothing at its ends thus see the frames just outside it); with the pyramid
-statistics taken level by level and one resampling per step, the default library's
-``classify`` went from 4.1–4.4 to 2.4 ms (the whole window's vector is bit for bit
-the same as before).
+smoothing at its ends thus see the frames just outside it), with the pyramid
+statistics taken level by level and one resampling per step; the whole window's row
+equals :func:`window_features`.
 
 :func:`moving_pose` gives per-frame descriptors instead (body-frame positions, their
 velocities and accelerations, for the frame-level nearest-neighbour member of
-:mod:`models.recognize`); it does not change the vector above.
+:mod:`models.recognition.moving_pose`); it does not change the vector above.
 
-Tried and not kept (MSR Action3D, linear SVM with C = 0.1, leave-one-subject-out
-cross-validation over the five training subjects; these blocks: 86.9 %): each block
-dropped in turn 84.0–86.2 % (all of them help); one block weighted ×0.5 or ×2
-84.1–85.9 % (equal weights are best); added blocks — joint angles per pyramid segment
-84.2 %, relative positions of 36 pairs of extremity joints 85.2 %, their distances
-86.6 %, an eighth-level pose pyramid 85.9 %, Fourier magnitudes per pyramid segment
-86.2 %, signed velocities 86.6 % — no gain; ``HOD_PYRAMID`` (1, 2, 4) 85.1 %,
-``N_FOURIER`` 8 86.2 %, 12 ``HOD_BINS`` 85.6 %; the square root of the histograms
-(Hellinger) 86.2 %; an RBF SVM on the standardised blocks 74–81 %. Giving the DBMM's
-two members different blocks (``svm_view`` / ``nb_view`` of :mod:`models.recognize`)
-is what helped most in inner CV: the NB on ``speed`` + ``hod`` alone is as accurate as
-on every block, and errs on other windows than the SVM (:mod:`app.evaluate`).
+What was measured, and the blocks tried and not kept: ``docs/results-recognition.md``.
 """
 
 from __future__ import annotations
@@ -203,14 +186,33 @@ def _axes(up: FloatArray, lateral: FloatArray) -> FloatArray:
 
 
 def body_frame(window: FloatArray, facing: bool = True) -> tuple[FloatArray, FloatArray, float]:
-    """Origin (3,), rotation (3, 3) whose rows are the body axes (left, up, forward) in
-    sensor coordinates, and the scale (median shoulder width, metres) of a window.
+    """The body frame of a window.
 
     The axes are estimated in two passes: means over the frames give a first frame
     (exactly rotation-equivariant), then medians taken in that frame refine it (robust
     to a few wrong frames, and still equivariant because the first frame turns with the
-    body). ``facing=False``: the rotation is the identity (sensor axes kept).
-    Raises ValueError when the torso, neck and both shoulders are never seen together.
+    body).
+
+    Parameters
+    ----------
+    window : (T, 15, 3)
+    facing : bool
+        False: the rotation is the identity (sensor axes kept).
+
+    Returns
+    -------
+    origin : (3,)
+        The torso, in sensor coordinates.
+    rotation : (3, 3)
+        Rows: the body axes (left, up, forward) in sensor coordinates.
+    scale : float
+        Median shoulder width (metres).
+
+    Raises
+    ------
+    ValueError
+        When the torso, neck and both shoulders are never seen together, or the
+        shoulder width is zero.
     """
     w = check_window(window)
     core = np.isfinite(w[:, [_T, _N, _LS, _RS]]).all(axis=(1, 2))
@@ -257,8 +259,22 @@ def _fill_gaps(window: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
 def normalise_window(
     window: FloatArray, facing: bool = True, proportions: bool = False
 ) -> FloatArray:
-    """The window (T, 15, 3) in the body frame and body units, gaps filled (no NaN);
-    ``proportions``: also rebuilt with standard bone lengths (:func:`standard_proportions`)."""
+    """A window in the body frame (:func:`body_frame`) and body units, gaps filled.
+
+    Parameters
+    ----------
+    window : (T, 15, 3)
+    facing : bool
+        Normalise the body's facing.
+    proportions : bool
+        Also rebuild it with standard bone lengths (:func:`standard_proportions`).
+
+    Returns
+    -------
+    (T, 15, 3)
+        No NaN: a joint's missing frames interpolated, a joint never seen at its
+        ``NEUTRAL_POSE`` place.
+    """
     w = check_window(window)
     origin, rot, scale = body_frame(w, facing)
     filled, never = _fill_gaps(w)
@@ -431,11 +447,27 @@ def _hod(p: FloatArray) -> FloatArray:
 def window_features(
     window: FloatArray, rate_hz: float = 30.0, facing: bool = True, proportions: bool = False
 ) -> FloatArray:
-    """Feature vector (``feature_size()``,) of one window (T, 15, 3).
+    """The feature vector of one window.
 
-    ``rate_hz``: the frame rate of the window (speeds are per second); ``facing``:
-    normalise the body's orientation; ``proportions``: standard bone lengths (see the
-    module docstring).
+    Parameters
+    ----------
+    window : (T, 15, 3)
+    rate_hz : float
+        Frame rate of the window (speeds are per second).
+    facing : bool
+        Normalise the body's orientation.
+    proportions : bool
+        Standard bone lengths (see the module docstring).
+
+    Returns
+    -------
+    (feature_size(),)
+        The blocks of :func:`feature_blocks`, in order.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``rate_hz`` or a window without a body to normalise.
     """
     if not rate_hz > 0:
         raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
@@ -451,11 +483,24 @@ def subwindow_features(
     facing: bool = True,
     proportions: bool = False,
 ) -> FloatArray:
-    """Features (n_sub + 1, D) of ``n_sub`` successive sub-windows of a window, each
-    ``fraction`` of its length and evenly spaced from its start to its end, followed by
-    the whole window (the last row equals :func:`window_features`).
+    """The features of the DBMM's steps of one window.
 
-    The body frame is the whole window's, computed once.
+    Parameters
+    ----------
+    window : (T, 15, 3)
+    n_sub : int
+        Sub-windows, each ``fraction`` of the window's length, evenly spaced from its
+        start to its end (:func:`subwindow_slices`).
+    fraction : float
+        In (0, 1].
+    rate_hz, facing, proportions
+        As for :func:`window_features`.
+
+    Returns
+    -------
+    (n_sub + 1, feature_size())
+        One row per sub-window, then the whole window (equal to
+        :func:`window_features`). The body frame is the whole window's, computed once.
     """
     if not rate_hz > 0:
         raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
@@ -504,7 +549,7 @@ def moving_pose(
     frame (:func:`normalise_window`), smoothed in time (Gaussian σ = ``MP_SMOOTH_S``),
     then their velocities (per second) and accelerations (per second²) from central
     differences — the pose and how it is moving at each instant. The three parts are
-    in their own units; :mod:`models.recognize` weighs them."""
+    in their own units; :mod:`models.recognition.moving_pose` weighs them."""
     if not rate_hz > 0:
         raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
     return moving_pose_of(normalise_window(window, facing, proportions), rate_hz)

@@ -530,8 +530,9 @@ def _source_key() -> str:
     h = hashlib.sha256()
     files = [REPO / rel for rel in ("app/library.py", "models/features.py",
              "models/recognize.py", "models/dbmm.py", "models/generalize.py",
-             "models/augment.py", "models/body.py")]
+             "models/augment.py", "models/body.py", "app/recognition.py")]
     files += sorted((REPO / "models" / "human").glob("*.py"))
+    files += sorted((REPO / "models" / "recognition").glob("*.py"))
     for p in files:
         if p.is_file():
             h.update(p.read_bytes())

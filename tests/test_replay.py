@@ -451,7 +451,7 @@ def test_a_replayed_real_person_drives_imitation(
 ) -> None:
     """A Kinder-Gator child's wave and an MSR Action3D sequence, replayed into the
     daemon: it finds the user, imitates, and every joint command is within NAO's limits."""
-    pytest.importorskip("models.recognize", reason="the daemon needs models/recognize.py")
+    pytest.importorskip("models.recognition", reason="the daemon needs models/recognition")
     import queue
 
     from adapters.messages import SUFFIX_COMMAND, SUFFIX_FSM_STATE, JointCommand, StateChanged

@@ -200,7 +200,7 @@ def test_a_classifier_trained_on_synthetic_users_recognises_real_people(
     than the synthetic examples are from each other is called unknown).
     Augmentation is off to keep the test fast (the daemon's default, 4 variants per
     example, measured 84 % closed / 44 % open on this data)."""
-    from models.recognize import MovementClassifier
+    from models.recognition import MovementClassifier
 
     windows, labels = synthetic
     clf = MovementClassifier(method="dbmm", random_state=0, n_augment=0).fit(windows, labels)
