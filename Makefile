@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-EXTRAS := sim,naoqi,asr,plot,dev
+EXTRAS := sim,naoqi,asr,plot,camera,dev
 PYTEST_ARGS ?=
 
 .PHONY: run test test-slow lint demo bench system-deps clean

@@ -17,7 +17,7 @@ zenoh:
       enabled: false
 
 skeleton:
-  adapter: synthetic     # synthetic | replay | none
+  adapter: synthetic     # synthetic | replay | camera (webcam, video file: see README) | none
   height_m: 1.2          # a child of about 7
 speech_in:
   adapter: console       # console | pocketsphinx | none (utterances on the bus always work)

@@ -28,6 +28,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "listen",
     "eval",
     "adapter",
+    "camera",
     "robot",
     "naoqi_emulator",
     "fsm",

@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from adapters.base import ConfigError
 from adapters.robot.naoqi import NaoqiSettings
 from adapters.robot.sim import SimSettings
+from adapters.skeleton.camera import CameraSettings
 from adapters.skeleton.replay import ReplaySettings
 from adapters.skeleton.synthetic import SyntheticSettings
 from adapters.speech.console import ConsoleSettings
@@ -47,7 +48,8 @@ class RobotVoiceSettings(_Strict):
 
 
 SkeletonSection = Annotated[
-    SyntheticSettings | ReplaySettings | NoneSettings, Field(discriminator="adapter")
+    SyntheticSettings | ReplaySettings | CameraSettings | NoneSettings,
+    Field(discriminator="adapter"),
 ]
 SpeechInSection = Annotated[
     ConsoleSettings | SphinxSettings | NoneSettings, Field(discriminator="adapter")
@@ -180,6 +182,7 @@ def _format_loc(loc: tuple[int | str, ...], model_tags: set[str]) -> str:
 _TAGS = {
     "synthetic",
     "replay",
+    "camera",
     "none",
     "console",
     "pocketsphinx",

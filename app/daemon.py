@@ -291,12 +291,20 @@ class Daemon:
         return Status(
             state=state,
             robot_id=self.cfg.robot_id,
-            adapters={
-                name: AdapterStatus(alive=alive) for name, alive in sorted(self.alive.items())
-            },
+            adapters=self._adapter_status(),
             movements=self.library.names() if self.library else [],
             estop=self.gate.latched,
         )
+
+    def _adapter_status(self) -> dict[str, AdapterStatus]:
+        """Liveliness of every component; an adapter in its own process (app.supervisor)
+        is listed from the start, with its process in ``detail``."""
+        out = {name: AdapterStatus(alive=alive) for name, alive in self.alive.items()}
+        for name, adapter in self.adapters.items():
+            detail = getattr(adapter, "status_detail", None)
+            if isinstance(detail, str):
+                out[name] = AdapterStatus(alive=self.alive.get(name, False), detail=detail)
+        return dict(sorted(out.items()))
 
     def _movement_info(self, suffix: str) -> Any:
         name = suffix.rsplit("/", 1)[-1]

@@ -21,6 +21,7 @@ REGISTRY: dict[tuple[str, str], str] = {
     ("robot", "naoqi"): "adapters.robot.naoqi:NaoqiRobot",
     ("skeleton", "synthetic"): "adapters.skeleton.synthetic:SyntheticSkeleton",
     ("skeleton", "replay"): "adapters.skeleton.replay:ReplaySkeleton",
+    ("skeleton", "camera"): "adapters.skeleton.camera:CameraSkeleton",
     ("speech_in", "console"): "adapters.speech.console:ConsoleSpeechIn",
     ("speech_in", "pocketsphinx"): "adapters.speech.sphinx:SphinxSpeechIn",
     ("speech_out", "log"): "adapters.speech.log:LogSpeechOut",
@@ -60,15 +61,23 @@ def _parse(text: str, languages: tuple[str, ...]) -> tuple[str | None, str | Non
 
 
 def build_adapter(
-    section: str, cfg: AppConfig, bus: BusPort, ctx: AdapterContext
+    section: str, cfg: AppConfig, bus: BusPort, ctx: AdapterContext, *, isolate: bool = True
 ) -> Adapter | None:
-    """The adapter configured for ``section`` (None for ``none``/``robot`` voice)."""
+    """The adapter configured for ``section`` (None for ``none``/``robot`` voice).
+
+    An adapter whose settings say ``isolate: true`` (the camera) is run in a process of
+    its own, supervised by :class:`app.supervisor.AdapterProcess`, unless ``isolate``
+    is False (``naomi adapter … --child``: this is that process)."""
     settings: Any = getattr(cfg, section)
     name = settings.adapter
-    if section == "skeleton" and name == "replay":  # relative paths: against the config
+    if section == "skeleton" and getattr(settings, "path", None):  # relative: to the config
         settings = settings.model_copy(update={"path": str(cfg.resolve(settings.path))})
     if name == "none" or (section == "speech_out" and name == "robot"):
         return None
+    if isolate and getattr(settings, "isolate", False):
+        from app.supervisor import AdapterProcess
+
+        return AdapterProcess(cfg, section, bus, ctx)
     target = REGISTRY.get((section, name))
     if target is None:
         raise ConfigError(f"{section}.adapter: no adapter named {name!r}")

@@ -9,7 +9,18 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 PROJECT = ("app", "fsm", "adapters", "models")
-HEAVY = ("pybullet", "pybullet_data", "qi", "pocketsphinx", "matplotlib", "PIL", "sounddevice")
+HEAVY = (
+    "pybullet",
+    "pybullet_data",
+    "qi",
+    "pocketsphinx",
+    "matplotlib",
+    "PIL",
+    "sounddevice",
+    "cv2",
+    "mediapipe",
+    "skimage",
+)
 
 
 def sources(package: str) -> list[Path]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import logging
 import signal
+import sys
 import threading
 from types import FrameType
 from typing import TYPE_CHECKING
@@ -31,6 +32,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("family", choices=["robot", "skeleton", "speech-in", "speech-out"])
     p.add_argument(
         "--adapter", default=None, help="implementation (default: the config's), e.g. sim"
+    )
+    p.add_argument(
+        "--child",
+        action="store_true",
+        help="run the adapter in this process even when its settings say isolate: true "
+        "(what the supervisor starts); ends when standard input closes",
     )
     p.add_argument(
         "--stdin",
@@ -67,7 +74,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     adapter = None
     try:
-        adapter = build_adapter(section, cfg, bus, adapter_context(cfg, _known_names(cfg)))
+        adapter = build_adapter(
+            section, cfg, bus, adapter_context(cfg, _known_names(cfg)), isolate=not args.child
+        )
         if adapter is None:
             raise ConfigError(
                 f"{section}.adapter is {getattr(cfg, section).adapter!r}: nothing to run "
@@ -75,13 +84,33 @@ def run(args: argparse.Namespace) -> int:
             )
         adapter.setup()
         print(f"naomi: {args.family} adapter {getattr(cfg, section).adapter} ready", flush=True)
+        if args.child:
+            _stop_on_eof(stop)
         while not stop.wait(0.5):
-            pass
+            failed = getattr(adapter, "failed", None)
+            if failed:  # e.g. the camera was lost: end, the supervisor starts a new one
+                log.error("%s adapter failed: %s", args.family, failed)
+                return 1
     finally:
         if adapter is not None:
             adapter.close()
         bus.close()
     return 0
+
+
+def _stop_on_eof(stop: threading.Event) -> None:
+    """Set ``stop`` when standard input reaches its end (the supervising process died
+    or closed the pipe)."""
+
+    def watch() -> None:
+        try:
+            while sys.stdin.buffer.read(4096):
+                pass
+        except (OSError, ValueError):
+            pass
+        stop.set()
+
+    threading.Thread(target=watch, name="naomi-stdin-watch", daemon=True).start()
 
 
 def _connect(cfg: AppConfig, stop: threading.Event) -> Bus | None:
