@@ -18,11 +18,11 @@ def photo(name: str) -> np.ndarray:
     if name == "astronaut":
         from skimage import data
 
-        return np.asarray(data.astronaut())
+        return np.asarray(data.astronaut())  # type: ignore[no-untyped-call]
     if name == "cameraman":
         from skimage import data
 
-        grey = np.asarray(data.camera())
+        grey = np.asarray(data.camera())  # type: ignore[no-untyped-call]
         return np.stack([grey] * 3, axis=-1)
     if name == "grace_hopper":
         import matplotlib.cbook
@@ -54,7 +54,7 @@ def write_video(path: Path, frames: list[np.ndarray], fps: float = 30.0) -> Path
     import cv2
 
     h, w = frames[0].shape[:2]
-    out = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), fps, (w, h))
+    out = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"MJPG"), fps, (w, h))
     if not out.isOpened():
         raise RuntimeError(f"OpenCV cannot write {path}")
     for f in frames:
