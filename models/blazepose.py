@@ -152,12 +152,15 @@ HIP_NARROWING: Final[float] = 0.65
 #: Visibility below which a landmark is treated as not seen.
 MIN_VISIBILITY: Final[float] = 0.5
 
-#: The synthetic sensor's noise for a webcam tracker (BlazePose full model): jitter of a
-#: hand 12 mm, slow fit error 20 mm, 2 % of joint-frames dropped in short bursts.
-#: The still-image jitter of the model was measured on the shared test photographs
-#: (tests/test_camera_model.py); the motion-dependent parts are an assumption, about
-#: twice a Kinect's (``models.human.SensorNoise`` defaults).
-BLAZEPOSE_NOISE: Final[SensorNoise] = SensorNoise(jitter_m=0.012, drift_m=0.02, dropout=0.02)
+#: The synthetic sensor's noise for a webcam tracker (BlazePose full model): a hand's
+#: jitter 12 mm, as measured on still photographs with camera noise (the model tracking
+#: and smoothing, tests/test_camera_model.py: hands 10–15 mm, elbows ~9 mm, shoulders
+#: 2–6 mm); the slow fit error as a Kinect's and 2 % of joint-frames dropped in short
+#: bursts (assumed, not measured: no recording of a moving person with ground truth).
+BLAZEPOSE_NOISE: Final[SensorNoise] = SensorNoise(jitter_m=0.012, drift_m=0.012, dropout=0.02)
+#: Extra noise of BlazePose's world z (depth from one image), per landmark (m): measured
+#: as above, 4–9 mm on seen joints.
+BLAZEPOSE_DEPTH_NOISE_M: Final[float] = 0.01
 
 #: Sensor frame (x left, y up, z toward the user) = this × MediaPipe's camera-aligned
 #: frame (x right, y down, z away from the camera): a half turn about z.
@@ -479,7 +482,11 @@ def synthesize(
     J = {n: f[INDEX[n]] for n in JOINTS}
     ok = {n: bool(np.isfinite(J[n]).all()) for n in JOINTS}
     hips_ok = ok["left_hip"] and ok["right_hip"]
-    mid_hip = 0.5 * (J["left_hip"] + J["right_hip"]) if hips_ok else np.full(3, np.nan)
+    if hips_ok:
+        mid_hip = 0.5 * (J["left_hip"] + J["right_hip"])
+    else:  # BlazePose still centres its world landmarks on (its guess of) the hips
+        known = [J[n] for n in ("left_hip", "right_hip", "torso", "neck") if ok[n]]
+        mid_hip = known[0] if known else np.nanmean(np.where(np.isfinite(f), f, np.nan), axis=0)
     sh_ok = ok["left_shoulder"] and ok["right_shoulder"]
     # toward the user's right (sensor +x when they face it)
     right = np.array([1.0, 0.0, 0.0])
@@ -517,7 +524,7 @@ def synthesize(
         put(f"{side}_pinky", hand + k * (0.025 * u - s * 0.02 * across))
         put(f"{side}_thumb", wrist + k * (0.03 * u + s * 0.03 * across))
         own_hip = J[f"{side}_hip"]
-        put(f"{side}_hip", mid_hip + (own_hip - mid_hip) / HIP_NARROWING if hips_ok else own_hip)
+        put(f"{side}_hip", mid_hip + (own_hip - mid_hip) / HIP_NARROWING)
         put(f"{side}_knee", J[f"{side}_knee"])
         foot = J[f"{side}_foot"]
         put(f"{side}_ankle", foot + k * (0.03 * up - 0.05 * fwd))
@@ -533,14 +540,14 @@ def synthesize(
     inside = np.all((image >= 0.0) & (image <= 1.0), axis=1) & (np.nan_to_num(L[:, 2]) > 0.05)
     vis[~inside] = 0.0
     if occlusion and sh_ok and hips_ok:
-        _occlude_hands(L, image, vis, cam)
-    world = (np.nan_to_num(L - mid_hip if hips_ok else L, nan=0.0)) * _FLIP
+        _occlude_hands(L, image, vis)
+    world = np.nan_to_num(L - mid_hip, nan=0.0) * _FLIP
     if depth_noise_m > 0:
         world[:, 2] += depth_noise_m * g.standard_normal(N_LANDMARKS)
     return Landmarks(world, image, vis, cam.width, cam.height)
 
 
-def _occlude_hands(L: FloatArray, image: FloatArray, vis: FloatArray, cam: VirtualCamera) -> None:
+def _occlude_hands(L: FloatArray, image: FloatArray, vis: FloatArray) -> None:
     """A hand (wrist, knuckles, thumb) behind the trunk as the camera sees it: inside
     the image quadrilateral of shoulders and hips and farther than the trunk."""
     quad = image[[LM["left_shoulder"], LM["right_shoulder"], LM["right_hip"], LM["left_hip"]]]
