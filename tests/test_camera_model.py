@@ -123,7 +123,7 @@ def test_settings() -> None:
 
 
 def test_video_file_user_found_lost_and_found_again(tmp_path: Path) -> None:
-    video = person_video(tmp_path / "v.avi", seconds=2.5, gap=(1.0, 1.8))
+    video = person_video(tmp_path / "v.avi", seconds=3.0, gap=(1.0, 2.2))
     bus = RecordingBus()
     cam = CameraSkeleton(CameraSettings(path=str(video), realtime=False), bus, AdapterContext())
     cam.setup()
@@ -132,12 +132,12 @@ def test_video_file_user_found_lost_and_found_again(tmp_path: Path) -> None:
     finally:
         cam.close()
     msgs = [m for m in bus.messages("skeleton") if isinstance(m, SkeletonFrame)]
-    assert cam.failed is None and cam.images == 75 and "skeleton" in bus.alive
-    assert 40 <= len(msgs) <= 55  # nobody in the 0.8 s gap: nothing published
+    assert cam.failed is None and cam.images == 90 and "skeleton" in bus.alive
+    assert 45 <= len(msgs) <= 56  # nobody in the 1.2 s gap: nothing published
     assert [m.user for m in msgs] == sorted(m.user for m in msgs)
     assert {m.user for m in msgs} == {1, 2}
     ts = [m.t for m in msgs]
-    assert ts == sorted(ts) and ts[-1] - ts[0] == pytest.approx(2.5 - 1 / 30, abs=0.1)
+    assert ts == sorted(ts) and ts[-1] - ts[0] == pytest.approx(3.0 - 1 / 30, abs=0.1)
     m = msgs[0]
     assert set(m.joints) <= set(JOINTS) and {"head", "neck", "left_shoulder"} <= set(m.joints)
     assert m.joints["left_shoulder"][0] < m.joints["right_shoulder"][0]

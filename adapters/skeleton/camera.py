@@ -78,7 +78,7 @@ class CameraSettings(BaseModel):
     )
     hfov_deg: float = Field(default=60.0, ge=10.0, le=170.0, description="horizontal view")
     lost_after_s: float = Field(
-        default=0.5, gt=0.0, le=10.0, description="nobody seen this long: the next is a new user"
+        default=1.0, gt=0.0, le=10.0, description="nobody seen this long: the next is a new user"
     )
     isolate: bool = Field(default=True, description="run in a process of its own (restarted)")
     restart_max_s: float = Field(
