@@ -9,7 +9,9 @@ process. The child connects to the daemon's Zenoh endpoints like any stand-alone
 adapter and declares its own liveliness token, so the daemon sees its loss and return
 (``naomi status``: ``adapters.skeleton.alive``).
 
-When the child ends without being asked, it is started again after a delay that doubles
+When the child ends without being asked, it is started again (unless it ended with
+``FATAL_EXIT``: the adapter can never work with this configuration, e.g. an unreadable
+video file) after a delay that doubles
 from ``min_delay_s`` up to ``max_delay_s`` (and starts from ``min_delay_s`` again after a
 run of at least ``stable_s``). Each end is logged and published as an ``events`` kind
 ``adapter {component, alive: false, reason}``. The child's standard input is a pipe
@@ -32,6 +34,7 @@ from pathlib import Path
 
 from adapters.base import AdapterContext, BusPort
 from adapters.messages import SUFFIX_EVENTS, Event
+from app.commands.adapter import FATAL_EXIT
 from app.config import AppConfig, dump_config
 
 log = logging.getLogger(__name__)
@@ -175,10 +178,12 @@ class AdapterProcess:
             if ran >= self.stable_s:
                 delay = self.min_delay_s
             self.last_exit = _describe(code)
-            reason = (
-                f"{self.family} adapter process ended ({self.last_exit}); "
-                f"restart in {delay:.1f} s"
-            )
+            fatal = code == FATAL_EXIT
+            if fatal:
+                self.last_exit = "cannot work with this configuration (see its log); not restarted"
+            reason = f"{self.family} adapter process ended ({self.last_exit})"
+            if not fatal:
+                reason += f"; restart in {delay:.1f} s"
             log.error("%s", reason)
             try:
                 self.bus.publish(
@@ -193,6 +198,10 @@ class AdapterProcess:
                 )
             except Exception:
                 log.exception("could not publish the adapter event")
+            if fatal:
+                with self._lock:
+                    self._proc = None
+                return
             if self._stop.wait(delay):
                 return
             delay = min(delay * 2.0, self.max_delay_s)

@@ -74,16 +74,19 @@ def build_adapter(
         settings = settings.model_copy(update={"path": str(cfg.resolve(settings.path))})
     if name == "none" or (section == "speech_out" and name == "robot"):
         return None
-    if isolate and getattr(settings, "isolate", False):
-        from app.supervisor import AdapterProcess
-
-        return AdapterProcess(cfg, section, bus, ctx)
     target = REGISTRY.get((section, name))
     if target is None:
         raise ConfigError(f"{section}.adapter: no adapter named {name!r}")
     module_name, cls_name = target.split(":")
     module = importlib.import_module(module_name)
     cls = getattr(module, cls_name)
+    if isolate and getattr(settings, "isolate", False):
+        from app.supervisor import AdapterProcess
+
+        preflight = getattr(cls, "preflight", None)
+        if preflight is not None:
+            preflight(settings)  # a fault no restart can mend is said here, once
+        return AdapterProcess(cfg, section, bus, ctx)
     adapter: Adapter = cls(settings, bus, ctx)
     return adapter
 

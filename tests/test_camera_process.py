@@ -82,3 +82,58 @@ def test_camera_process_is_supervised_and_recorded(tmp_path: Path, port: int) ->
     else:
         os.kill(new_pid, signal.SIGKILL)
         raise AssertionError("the camera process outlived the daemon")
+
+
+def test_preview_writes_png_and_gif(tmp_path: Path) -> None:
+    from PIL import Image
+
+    video = person_video(tmp_path / "person.avi", seconds=1.5)
+    png, gif = tmp_path / "p.png", tmp_path / "p.gif"
+    res = run_cli(["camera", "preview", "--path", str(video), "-o", str(png)])
+    assert res.returncode == 0, res.stderr
+    assert "/15 joints" in res.stdout and "legs/feet not seen" in res.stdout
+    with Image.open(png) as im:
+        assert im.size == (640, 480)
+    res = run_cli(["camera", "preview", "--path", str(video), "-o", str(gif), "--seconds", "1"])
+    assert res.returncode == 0, res.stderr
+    with Image.open(gif) as im:
+        assert getattr(im, "n_frames", 1) >= 8
+    bad = run_cli(["camera", "preview", "--path", str(video), "-o", str(tmp_path / "p.bmp")])
+    assert bad.returncode == 1 and ".png, .jpg or .gif" in bad.stderr
+    missing = run_cli(["camera", "preview", "--path", str(tmp_path / "no.avi"), "-o", str(png)])
+    assert missing.returncode == 1 and "no such video file" in missing.stderr
+
+
+def test_faults_no_restart_can_mend_are_said_once(tmp_path: Path, port: int) -> None:
+    """A missing file fails before any process starts; a file that is no video ends the
+    process with the fatal status, and it is not started again."""
+    from adapters.base import AdapterContext, FatalAdapterError, RecordingBus
+    from app.bus import Bus
+    from app.config import load_config
+    from app.supervisor import AdapterProcess
+    from app.wiring import build_adapter
+
+    missing = write_config(tmp_path, port, skeleton={"adapter": "camera", "path": "nope.avi"})
+    with pytest.raises(FatalAdapterError, match="no such video file"):
+        build_adapter("skeleton", load_config(missing), RecordingBus(), AdapterContext())
+    (tmp_path / "text.avi").write_text("not a video")
+    config = write_config(tmp_path, port, skeleton={"adapter": "camera", "path": "text.avi"})
+    cfg = load_config(config)
+    listener = Bus(cfg, role="daemon")  # the child connects to the daemon's endpoint
+    listener.setup()
+    bus = RecordingBus()
+    sup = build_adapter("skeleton", cfg, bus, AdapterContext())
+    assert isinstance(sup, AdapterProcess)
+    try:
+        sup.setup()
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not bus.messages("events"):
+            time.sleep(0.1)
+        time.sleep(1.0)  # a restart would come after 0.5 s
+        assert sup.restarts == 0 and sup.pid is None
+        assert "not restarted" in sup.status_detail
+        (event,) = bus.messages("events")
+        assert event.model_dump()["kind"] == "adapter"
+    finally:
+        sup.close()
+        listener.close()

@@ -15,7 +15,7 @@ import threading
 from types import FrameType
 from typing import TYPE_CHECKING
 
-from adapters.base import ConfigError, NotReady
+from adapters.base import ConfigError, FatalAdapterError, NotReady
 from app.commands.common import config_from_args
 from app.config import AppConfig
 
@@ -23,6 +23,9 @@ if TYPE_CHECKING:
     from app.bus import Bus
 
 log = logging.getLogger(__name__)
+
+#: Exit status of ``--child`` when the adapter can never work with this configuration.
+FATAL_EXIT = 3
 
 NAME = "adapter"
 HELP = "run one adapter (robot, skeleton, speech-in, speech-out) as its own process"
@@ -82,7 +85,13 @@ def run(args: argparse.Namespace) -> int:
                 f"{section}.adapter is {getattr(cfg, section).adapter!r}: nothing to run "
                 "(choose one with --adapter)"
             )
-        adapter.setup()
+        try:
+            adapter.setup()
+        except FatalAdapterError as err:
+            if not args.child:
+                raise
+            log.error("%s adapter cannot work: %s", args.family, err)
+            return FATAL_EXIT  # the supervisor does not start it again
         print(f"naomi: {args.family} adapter {getattr(cfg, section).adapter} ready", flush=True)
         if args.child:
             _stop_on_eof(stop)
