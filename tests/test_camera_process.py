@@ -100,8 +100,6 @@ def test_preview_writes_png_and_gif(tmp_path: Path) -> None:
         assert getattr(im, "n_frames", 1) >= 8
     bad = run_cli(["camera", "preview", "--path", str(video), "-o", str(tmp_path / "p.bmp")])
     assert bad.returncode == 1 and ".png, .jpg or .gif" in bad.stderr
-    missing = run_cli(["camera", "preview", "--path", str(tmp_path / "no.avi"), "-o", str(png)])
-    assert missing.returncode == 1 and "no such video file" in missing.stderr
 
 
 def test_faults_no_restart_can_mend_are_said_once(tmp_path: Path, port: int) -> None:

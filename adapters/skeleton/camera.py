@@ -287,6 +287,8 @@ class VideoSource:
 
     def _read_file(self) -> tuple[np.ndarray, float] | None:
         s = self.settings
+        if self._stop.is_set():
+            return None
         if s.realtime:  # the frame's time in the file, in wall-clock time from the start
             due = self._mono0 + (self._base_s + self._n / self._fps) * self.time_scale
             delay = due - time.monotonic()
@@ -307,10 +309,15 @@ class VideoSource:
         self.frames_read += 1
         return img, t
 
-    def close(self) -> None:
+    def interrupt(self) -> None:
+        """Make a waiting or later :meth:`read` return None at once (any thread)."""
         self._stop.set()
         with self._lock:
             self._fresh.notify_all()
+
+    def close(self) -> None:
+        """Stop reading and release the capture (after the reader has stopped)."""
+        self.interrupt()
         if self._grabber is not None:
             self._grabber.join(timeout=3.0)
         if self._cap is not None:
@@ -404,11 +411,14 @@ class CameraSkeleton:
 
     def close(self) -> None:
         self._stop.set()
-        if self._source is not None:
-            self._source.close()
+        interrupt = getattr(self._source, "interrupt", None)
+        if interrupt is not None:
+            interrupt()  # a read waiting for an image returns now
         thread, self._thread = self._thread, None
         if thread is not None:
-            thread.join(timeout=5.0)
+            thread.join(timeout=10.0)
+        if self._source is not None:
+            self._source.close()
         if self._estimator is not None:
             self._estimator.close()
             self._estimator = None
