@@ -240,7 +240,6 @@ class VideoSource:
                     cap.set(cv2.CAP_PROP_FPS, s.fps)
         self._cap = cap
         self._t0 = time.time()
-        self._mono0 = time.monotonic()
         if self._live:
             self._grabber = threading.Thread(
                 target=self._grab, name="naomi-camera-grab", daemon=True
@@ -289,10 +288,15 @@ class VideoSource:
         s = self.settings
         if self._stop.is_set():
             return None
-        if s.realtime:  # the frame's time in the file, in wall-clock time from the start
-            due = self._mono0 + (self._base_s + self._n / self._fps) * self.time_scale
-            delay = due - time.monotonic()
-            if delay > 0 and self._stop.wait(delay):
+        if s.realtime:  # the frame's time in the file, in wall-clock time from the first
+            offset = (self._base_s + self._n / self._fps) * self.time_scale
+            now = time.monotonic()
+            if self._n == 0 and self._base_s == 0.0:
+                self._mono0 = now
+            delay = self._mono0 + offset - now
+            if delay < -0.5:  # far behind (a slow machine): play on from here, no burst
+                self._mono0 = now - offset
+            elif delay > 0 and self._stop.wait(delay):
                 return None
         ok, img = self._cap.read()
         if not ok or img is None:
