@@ -21,6 +21,7 @@ REGISTRY: dict[tuple[str, str], str] = {
     ("robot", "naoqi"): "adapters.robot.naoqi:NaoqiRobot",
     ("skeleton", "synthetic"): "adapters.skeleton.synthetic:SyntheticSkeleton",
     ("skeleton", "replay"): "adapters.skeleton.replay:ReplaySkeleton",
+    ("skeleton", "camera"): "adapters.skeleton.camera:CameraSkeleton",
     ("speech_in", "console"): "adapters.speech.console:ConsoleSpeechIn",
     ("speech_in", "pocketsphinx"): "adapters.speech.sphinx:SphinxSpeechIn",
     ("speech_out", "log"): "adapters.speech.log:LogSpeechOut",
@@ -60,12 +61,16 @@ def _parse(text: str, languages: tuple[str, ...]) -> tuple[str | None, str | Non
 
 
 def build_adapter(
-    section: str, cfg: AppConfig, bus: BusPort, ctx: AdapterContext
+    section: str, cfg: AppConfig, bus: BusPort, ctx: AdapterContext, *, isolate: bool = True
 ) -> Adapter | None:
-    """The adapter configured for ``section`` (None for ``none``/``robot`` voice)."""
+    """The adapter configured for ``section`` (None for ``none``/``robot`` voice).
+
+    An adapter whose settings say ``isolate: true`` (the camera) is run in a process of
+    its own, supervised by :class:`app.supervisor.AdapterProcess`, unless ``isolate``
+    is False (``naomi adapter … --child``: this is that process)."""
     settings: Any = getattr(cfg, section)
     name = settings.adapter
-    if section == "skeleton" and name == "replay":  # relative paths: against the config
+    if section == "skeleton" and getattr(settings, "path", None):  # relative: to the config
         settings = settings.model_copy(update={"path": str(cfg.resolve(settings.path))})
     if name == "none" or (section == "speech_out" and name == "robot"):
         return None
@@ -75,6 +80,13 @@ def build_adapter(
     module_name, cls_name = target.split(":")
     module = importlib.import_module(module_name)
     cls = getattr(module, cls_name)
+    if isolate and getattr(settings, "isolate", False):
+        from app.supervisor import AdapterProcess
+
+        preflight = getattr(cls, "preflight", None)
+        if preflight is not None:
+            preflight(settings)  # a fault no restart can mend is said here, once
+        return AdapterProcess(cfg, section, bus, ctx)
     adapter: Adapter = cls(settings, bus, ctx)
     return adapter
 
