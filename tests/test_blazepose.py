@@ -1,7 +1,7 @@
 """BlazePose landmarks → contract joints (models/blazepose.py), without the model.
 
 Real landmark output of photographs is stored in tests/fixtures/blazepose/ (written by
-tests/make_blazepose_fixtures.py); synthetic people (models/human.py) are turned into
+tests/make_blazepose_fixtures.py); synthetic people (models.human) are turned into
 BlazePose-like landmarks by ``synthesize``.
 """
 
