@@ -82,6 +82,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="kinder-gator: worker processes for the leave-one-participant-out folds and "
         "the learning curve (default 1; the same results)",
     )
+    p.add_argument(
+        "--library",
+        action="store_true",
+        help="kinder-gator: the shipped default library, built and asked as the daemon does "
+        "(recognised / asked / unknown / wrong names, 95 %% intervals; --plot draws its "
+        "reliability diagram)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random_state (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -98,6 +105,29 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
+def _library(args: argparse.Namespace, data: Path) -> int:
+    from app import eval_library
+
+    def progress(i: int, n: int) -> None:
+        if not args.quiet and (i == n or i % 50 == 0):
+            print(f"  {i}/{n} trials", file=sys.stderr)
+
+    try:
+        report = eval_library.evaluate_library(
+            data, getattr(args, "config", None), progress=progress
+        )
+    except ValueError as err:
+        print(f"naomi eval: {err}", file=sys.stderr)
+        return 2
+    print(eval_library.format_library_report(report))
+    if args.plot:
+        eval_library.plot_reliability(report.trials, args.plot)
+        print(f"reliability diagram written to {args.plot}", file=sys.stderr)
+    if args.json:
+        Path(args.json).write_text(json.dumps(_jsonable(report), indent=1))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     from app import evaluate
     from models.datasets import list_kinder_gator
@@ -112,6 +142,11 @@ def run(args: argparse.Namespace) -> int:
     if not data.is_dir():
         print(f"naomi eval: --data {data}: no such folder", file=sys.stderr)
         return 2
+    if args.library:
+        if args.dataset != "kinder-gator":
+            print("naomi eval: --library is for --dataset kinder-gator", file=sys.stderr)
+            return 2
+        return _library(args, data)
     try:
         if args.dataset == "msr-action3d":
             report = evaluate.evaluate_msr(
