@@ -18,9 +18,10 @@ Guarantees:
 - **No pickle.** Arrays are stored as ``.npy`` bytes (``numpy.save``/``numpy.load`` with
   ``allow_pickle=False``), each with its SHA-256 so that a damaged file is detected.
   Only numeric arrays (bool, int, uint, float) are accepted.
-- **Validated names.** A movement name matches ``^[a-z0-9][a-z0-9_]{0,47}$``;
-  :func:`normalize_name` turns spoken or typed text into one ("Big Wave" → ``big_wave``,
-  "olá" → ``ola``) and rejects the rest with a reason.
+- **Validated names.** A movement name follows the system's one rule,
+  :func:`fsm.commands.validate_name` (lower-case letters of any alphabet with their
+  accents, digits and ``_``: ``big_wave``, ``avião``); :func:`fsm.commands.normalise_name`
+  turns spoken or typed text into one ("Big Wave" → ``big_wave``).
 - **Versioned schema.** ``PRAGMA user_version`` holds the schema version and
   ``PRAGMA application_id`` marks the file as a naomi store; a file from a newer naomi,
   another program, or a damaged file fails with a :class:`StoreError` that says so.
@@ -55,7 +56,6 @@ import re
 import sqlite3
 import threading
 import time
-import unicodedata
 import weakref
 import zipfile
 from collections.abc import Iterator, Mapping, Sequence
@@ -68,6 +68,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adapters.base import NaomiError
+from fsm.commands import validate_name
 from models.nao import JOINTS as NAO_JOINTS
 
 # --------------------------------------------------------------------------- constants
@@ -82,8 +83,6 @@ SPACES: Final[tuple[str, ...]] = ("body", "joint")
 Source = Literal["kinect", "kinesthetic", "builtin"]
 Space = Literal["body", "joint"]
 
-MAX_NAME_LEN: Final[int] = 48
-NAME_RE: Final[re.Pattern[str]] = re.compile(r"^[a-z0-9][a-z0-9_]{0,47}$")
 #: Signature keys (also used as file names inside an exchange file).
 KEY_RE: Final[re.Pattern[str]] = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,63}$")
 #: Event kinds (``recognized``, ``state``, ``input_rejected``, ...).
@@ -196,55 +195,6 @@ class SessionRecord:
     started: float
     stopped: float | None
     info: dict[str, Any] = field(default_factory=dict)
-
-
-# --------------------------------------------------------------------------- names
-
-
-def validate_name(name: object) -> str:
-    """Return ``name`` if it is a valid movement name, else raise ValueError saying why.
-
-    Valid: 1–48 characters of lower-case ASCII letters, digits and ``_``, starting with
-    a letter or a digit (``^[a-z0-9][a-z0-9_]{0,47}$``). So no path separators, dots,
-    spaces, control or non-ASCII characters, empty or absurdly long names.
-    """
-    if not isinstance(name, str):
-        raise ValueError(f"movement name must be a string, got {type(name).__name__}")
-    if not name:
-        raise ValueError("movement name is empty")
-    if len(name) > MAX_NAME_LEN:
-        raise ValueError(
-            f"movement name is {len(name)} characters long; at most {MAX_NAME_LEN} are allowed"
-        )
-    if NAME_RE.fullmatch(name):
-        return name
-    for ch in name:
-        if not ("a" <= ch <= "z" or "0" <= ch <= "9" or ch == "_"):
-            raise ValueError(
-                f"movement name {name!r} contains {ch!r}: only lower-case ASCII letters, "
-                "digits and '_' are allowed (normalize_name() converts free text)"
-            )
-    raise ValueError(f"movement name {name!r} must start with a letter or a digit, not '_'")
-
-
-def normalize_name(text: str) -> str:
-    """Free text (a spoken or typed name) → a valid movement name, or ValueError.
-
-    Accents are dropped ("olá" → ``ola``), letters lower-cased, runs of spaces and
-    hyphens become one ``_`` ("Big  Wave" → ``big_wave``, "bye-bye" → ``bye_bye``),
-    leading/trailing ``_`` are stripped. Anything else (``/``, ``.``, other scripts,
-    emoji) is rejected rather than silently dropped.
-    """
-    if not isinstance(text, str):
-        raise ValueError(f"movement name must be a string, got {type(text).__name__}")
-    s = unicodedata.normalize("NFKD", text)
-    s = "".join(c for c in s if not unicodedata.combining(c)).strip().lower()
-    s = re.sub(r"[\s\-]+", "_", s)
-    s = re.sub(r"_+", "_", s).strip("_")
-    try:
-        return validate_name(s)
-    except ValueError as err:
-        raise ValueError(f"cannot make a movement name of {text!r}: {err}") from None
 
 
 # --------------------------------------------------------------------------- arrays

@@ -335,8 +335,9 @@ SPOKEN_FILLERS: Final[Mapping[str, tuple[tuple[str, ...], tuple[str, ...]]]] = {
 #: Intents that only answer a question; a real command in the same utterance wins.
 _ANSWERS: Final = frozenset({"yes", "no"})
 
-#: Longest accepted movement name (characters, after normalisation) and words.
-MAX_NAME_CHARS: Final = 40
+#: Longest movement name (characters, after normalisation).
+MAX_NAME_CHARS: Final = 48
+#: Most words a spoken name may have (the grammar's ``{name}`` slot).
 MAX_NAME_WORDS: Final = 6
 
 # --------------------------------------------------------------------------- API
@@ -445,30 +446,68 @@ def _library_names(lang: str) -> tuple[str, ...]:
     return tuple(display_name(n) for n in LIBRARY_MOVEMENTS)
 
 
-def normalise_name(text: str) -> str:
-    """A movement name as stored: lower case, words joined by ``_``.
+def validate_name(name: object) -> str:
+    """Return ``name`` if it is a movement name as stored, else raise ``ValueError``
+    saying what is wrong. The one rule of the whole system (speech, store, CLI, wire):
 
-    "Big Wave!" → ``big_wave``, "  Onda   Grande " → ``onda_grande``. Letters keep their
-    accents ("Avião" → ``avião``); anything that is not a letter or digit separates
-    words, so path tricks ("../x") cannot survive. Raises ``ValueError`` for an empty
-    name, one without a letter, longer than :data:`MAX_NAME_CHARS` characters or
-    :data:`MAX_NAME_WORDS` words.
+    1 to :data:`MAX_NAME_CHARS` characters, each a lower-case letter of any alphabet
+    (accents kept: ``avião``), a digit or ``_``, the first one not ``_``; in Unicode
+    normal form NFC. So no spaces, dots, slashes, capitals, control characters or emoji:
+    a name is safe as a file name and a Zenoh key chunk, and the robot can say it back
+    (:func:`display_name`). :func:`normalise_name` turns free text into one.
+    """
+    if not isinstance(name, str):
+        raise ValueError(f"movement name must be a string, got {type(name).__name__}")
+    if not name:
+        raise ValueError("movement name is empty")
+    if len(name) > MAX_NAME_CHARS:
+        raise ValueError(
+            f"movement name is {len(name)} characters long; at most {MAX_NAME_CHARS} are "
+            "allowed"
+        )
+    for ch in name:
+        if not _name_char(ch):
+            raise ValueError(
+                f"movement name {name!r} contains {ch!r}: a name is lower-case letters, "
+                "digits and '_' (e.g. big_wave or avião)"
+            )
+    if name[0] == "_":
+        raise ValueError(f"movement name {name!r} must start with a letter or a digit, not '_'")
+    if unicodedata.normalize("NFC", name) != name:
+        raise ValueError(f"movement name {name!r} is not in Unicode normal form NFC")
+    return name
+
+
+def _name_char(ch: str) -> bool:
+    if ch == "_":
+        return True
+    category = unicodedata.category(ch)
+    return category == "Nd" or (category.startswith("L") and ch == ch.lower())
+
+
+def normalise_name(text: str) -> str:
+    """Free text (spoken, typed) → a movement name as stored (:func:`validate_name`).
+
+    Lower case, words joined by ``_``: "Big Wave!" → ``big_wave``, "  Onda   Grande " →
+    ``onda_grande``. Letters keep their accents ("Avião" → ``avião``); anything that is
+    not a letter or digit separates words, so path tricks ("../x") cannot survive.
+    Raises ``ValueError`` for text without a letter or digit, or a name longer than
+    :data:`MAX_NAME_CHARS` characters.
     """
     if not isinstance(text, str):
-        raise ValueError(f"name must be a string, got {type(text).__name__}")
-    words = re.findall(r"[^\W_]+", unicodedata.normalize("NFC", text).lower())
-    name = "_".join(words)
+        raise ValueError(f"movement name must be a string, got {type(text).__name__}")
+    lowered = unicodedata.normalize("NFC", unicodedata.normalize("NFC", text).lower())
+    name = "_".join(re.findall(r"[^\W_]+", lowered))
     if not name:
-        raise ValueError(f"name {text!r} has no letters or digits; expected e.g. 'big wave'")
-    if not any(ch.isalpha() for ch in name):
-        raise ValueError(f"name {text!r} has no letter; expected e.g. 'big wave'")
+        raise ValueError(f"name {text[:60]!r} has no letters or digits; expected e.g. 'big wave'")
     if len(name) > MAX_NAME_CHARS:
         raise ValueError(
             f"name {text[:60]!r} is {len(name)} characters long; at most {MAX_NAME_CHARS}"
         )
-    if len(words) > MAX_NAME_WORDS:
-        raise ValueError(f"name {text[:60]!r} has {len(words)} words; at most {MAX_NAME_WORDS}")
-    return name
+    try:
+        return validate_name(name)
+    except ValueError as err:  # a letter that has no lower case form of its own, …
+        raise ValueError(f"cannot make a movement name of {text[:60]!r}: {err}") from None
 
 
 def display_name(name: str) -> str:

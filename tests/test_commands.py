@@ -254,9 +254,8 @@ def test_normalise_name(text: str, name: str) -> None:
     [
         ("", "no letters"),
         ("!!! ...", "no letters"),
-        ("1234", "no letter"),
-        ("x" * 41, "at most 40"),
-        ("a b c d e f g", "at most 6"),
+        ("💃 ✨", "no letters"),
+        ("x" * 49, "at most 48"),
     ],
 )
 def test_normalise_name_rejects_absurd_names(text: str, match: str) -> None:

@@ -159,8 +159,11 @@ def test_unknown_name_is_a_clear_error(db: Path, capsys: pytest.CaptureFixture[s
         err = out_of(capsys)[1]
         assert "no movement named 'wave_helo'" in err
         assert "did you mean wave_hello" in err
-    assert naomi(db, "show", "../etc/passwd") == 1
-    assert "cannot make a movement name" in out_of(capsys)[1]
+    assert naomi(db, "show", "../etc/passwd") == 1  # punctuation separates words
+    assert "no movement named 'etc_passwd'" in out_of(capsys)[1]
+    assert naomi(db, "show", "../..") == 1
+    err = out_of(capsys)[1]
+    assert "has no letters or digits" in err and "_name(" not in err
 
 
 def test_export_import_round_trip(

@@ -28,11 +28,10 @@ from app.store import (
     Store,
     StoreError,
     StoreNotFoundError,
-    normalize_name,
     read_movement_file,
-    validate_name,
     write_movement_file,
 )
+from fsm.commands import normalise_name, validate_name
 
 REPO = Path(__file__).resolve().parent.parent
 COLS = [f"c{i}" for i in range(6)]
@@ -232,7 +231,8 @@ BAD_NAMES = [
     (".hidden", "contains '.'"),
     ("Wave", "contains 'W'"),
     ("big wave", "contains ' '"),
-    ("olá", "contains 'á'"),
+    ("olá mundo", "contains ' '"),
+    ("Avião", "contains 'A'"),
     ("wave\x00", "contains"),
     ("💃", "contains"),
     ("wave'; DROP TABLE movements; --", "contains"),
@@ -253,7 +253,9 @@ def test_bad_names_are_rejected_with_a_reason(store: Store, name: str, why: str)
     assert store.names() == []
 
 
-@pytest.mark.parametrize("name", ["a", "0", "wave_2", "a" * 48, "9_lives"])
+@pytest.mark.parametrize(
+    "name", ["a", "0", "wave_2", "a" * 48, "9_lives", "avião", "onda_grande", "coração"]
+)
 def test_good_names(store: Store, name: str) -> None:
     assert validate_name(name) == name
     save(store, name)
@@ -264,21 +266,25 @@ def test_good_names(store: Store, name: str) -> None:
     ("text", "name"),
     [
         ("Big Wave", "big_wave"),
-        ("  Olá   Mundo ", "ola_mundo"),
+        ("  Olá   Mundo ", "olá_mundo"),
         ("bye-bye", "bye_bye"),
-        ("Coração", "coracao"),
+        ("Coração", "coração"),
         ("ACENAR", "acenar"),
         ("wave_2", "wave_2"),
     ],
 )
-def test_normalize_name(text: str, name: str) -> None:
-    assert normalize_name(text) == name
+def test_free_text_becomes_a_name_the_store_takes(store: Store, text: str, name: str) -> None:
+    """One name rule: what the grammar makes of a spoken name is a valid stored name."""
+    assert normalise_name(text) == name
+    save(store, name)
+    assert store.names() == [name]
+    assert store.get(name) is not None
 
 
-@pytest.mark.parametrize("text", ["", "   ", "../etc", "a/b", "💃 dance", "x" * 49, "-_-"])
-def test_normalize_name_rejects(text: str) -> None:
-    with pytest.raises(ValueError, match="cannot make a movement name"):
-        normalize_name(text)
+@pytest.mark.parametrize("text", ["", "   ", "💃", "x" * 49, "-_-"])
+def test_free_text_without_a_name_is_rejected(text: str) -> None:
+    with pytest.raises(ValueError, match="name"):
+        normalise_name(text)
 
 
 # --------------------------------------------------------------------------- arguments

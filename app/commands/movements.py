@@ -39,10 +39,10 @@ from app.store import (
     Store,
     StoredMovement,
     StoreNotFoundError,
-    normalize_name,
     read_movement_file,
     write_movement_file,
 )
+from fsm.commands import normalise_name
 
 if TYPE_CHECKING:
     from app.config import AppConfig
@@ -125,7 +125,7 @@ def _open(args: argparse.Namespace, *, write: bool, cfg: AppConfig | None = None
 
 def _name(text: str) -> str:
     try:
-        return normalize_name(text)
+        return normalise_name(text)
     except ValueError as err:
         raise NaomiError(str(err)) from None
 
