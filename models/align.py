@@ -110,13 +110,14 @@ class Alignment:
 
 
 def dtw_path(
-    x: FloatArray, ref: FloatArray, window: int | None = None
+    x: FloatArray, ref: FloatArray, window: int | None = None, psi: int = 0
 ) -> tuple[list[tuple[int, int]], float]:
     """The DTW warping path [(i_x, j_ref), ...] and distance (dtaidistance, C).
 
     ``x`` (T_x, d) and ``ref`` (T_ref, d); d = 1 is passed as 1-D arrays (the C
     multivariate path rejects (T, 1) buffers). ``window``: Sakoe–Chiba band half-width
-    in samples (None: unconstrained).
+    in samples (None: unconstrained). ``psi``: samples at either end of either series
+    that may stay unmatched (psi-relaxed DTW; 0: both ends matched).
     """
     from dtaidistance import dtw, dtw_ndim
 
@@ -126,6 +127,8 @@ def dtw_path(
     kwargs: dict[str, object] = {"use_c": True, "include_distance": True}
     if window is not None:
         kwargs["window"] = int(window)
+    if psi:
+        kwargs["psi"] = int(psi)
     if a.shape[1] == 1:
         path, dist = dtw.warping_path(a[:, 0].copy(), b[:, 0].copy(), **kwargs)
     else:

@@ -1,0 +1,182 @@
+"""Do the demonstrations of one lesson show the same movement?
+
+Before a movement is learned from a few demonstrations, each one should look like the
+others once their timing is aligned: three demonstrations of unrelated movements
+generalise into a signature that is none of them. The measure compares two
+demonstrations after dynamic time warping (DTW), relative to how much they move:
+
+    dissimilarity(a, b) = RMS over the DTW path of ‖a_i − b_j‖ / max(FLOOR, scale)
+
+where ``scale`` is the RMS distance of the two demonstrations' frames from their own
+mean posture (how far the movement travels), and the path may leave a tenth of either
+demonstration unmatched at its start and end (:data:`PSI`). Repeats of one movement score low
+whatever their speed or timing; different movements score high.
+
+Both kinds of demonstration are compared as body points in shoulder widths, so one
+threshold serves both: skeleton frames (T, 15, 3) are made torso-relative and scaled by
+the person's shoulder width (:func:`body_points`); NAO joint angles (T, D) from
+kinesthetic teaching become the robot's elbow, wrist and hand positions by forward
+kinematics, scaled by NAO's shoulder width (:func:`arm_points`), which ignores the
+angles that do not move the arm (an elbow's yaw while it is straight). The thresholds
+:data:`BODY_THRESHOLD` and :data:`ARM_THRESHOLD` were chosen on synthetic repeats of
+one movement versus pairs of different movements, performed by synthetic people and,
+for the arm, retargeted to NAO (``bench/agreement.py``; the numbers are in
+``docs/agreement.md``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from models.align import dtw_path
+from models.nao import ARM_ANGLES, SHOULDER_OFFSET_Y, arm_points_batch
+
+FloatArray = NDArray[np.float64]
+
+#: Joint indices of the contract order (models.body.JOINTS) used for the body frame.
+_TORSO, _LEFT_SHOULDER, _RIGHT_SHOULDER = 2, 3, 6
+#: Smallest motion scale, in shoulder widths: a demonstration that hardly moves is
+#: compared against this instead of against its own sensor noise.
+FLOOR: Final[float] = 0.15
+#: Dissimilarity above which two skeleton demonstrations show different movements
+#: (chosen by bench/agreement.py, see docs/agreement.md).
+BODY_THRESHOLD: Final[float] = 0.83
+#: The same for kinesthetic (NAO joint-angle) demonstrations.
+ARM_THRESHOLD: Final[float] = 0.8
+#: Fraction of the shorter demonstration that may be left unmatched at either end
+#: (psi-relaxed DTW): where a person says "start" and "stop" within the movement is
+#: arbitrary.
+PSI: Final[float] = 0.1
+#: Frames longer demonstrations are resampled to before DTW (keeps the check ~ms).
+_MAX_FRAMES: Final[int] = 120
+
+
+def body_points(frames: FloatArray) -> FloatArray:
+    """Skeleton frames (T, 15, 3) → (T, 45) torso-relative coordinates in shoulder
+    widths; a joint missing (NaN) in some frames is interpolated over time, one never
+    seen stays at the torso.
+
+    Raises ``ValueError`` for another shape or when the shoulders are never both seen.
+    """
+    arr = np.asarray(frames, dtype=np.float64)
+    if arr.ndim != 3 or arr.shape[1:] != (15, 3):
+        raise ValueError(f"frames must have shape (T, 15, 3), got {arr.shape}")
+    width = np.linalg.norm(arr[:, _LEFT_SHOULDER] - arr[:, _RIGHT_SHOULDER], axis=1)
+    width = width[np.isfinite(width) & (width > 0.05)]
+    if width.size == 0:
+        raise ValueError("frames: the shoulders are never both tracked (cannot scale the body)")
+    torso = _fill(arr[:, _TORSO, :])
+    rel = (arr - torso[:, None, :]).reshape(arr.shape[0], -1)
+    return _fill(rel) / float(np.median(width))
+
+
+def arm_points(angles: FloatArray, columns: Sequence[str]) -> FloatArray:
+    """NAO joint angles (T, D) named by ``columns`` → (T, 18): elbow, wrist and hand
+    positions of both arms in the torso frame, in NAO shoulder widths (an arm joint
+    not among ``columns`` is held at 0; other columns, e.g. the hands' opening, are
+    not used).
+
+    Raises ``ValueError`` when ``angles`` is not (T, len(columns)).
+    """
+    arr = np.asarray(angles, dtype=np.float64)
+    cols = list(columns)
+    if arr.ndim != 2 or arr.shape[1] != len(cols):
+        raise ValueError(f"angles must have shape (T, {len(cols)}), got {arr.shape}")
+    arr = _fill(arr)
+    out = []
+    for side in ("L", "R"):
+        q = np.zeros((arr.shape[0], len(ARM_ANGLES)))
+        for k, a in enumerate(ARM_ANGLES):
+            if side + a in cols:
+                q[:, k] = arr[:, cols.index(side + a)]
+        out.append(arm_points_batch(q, side)[:, 1:, :].reshape(arr.shape[0], -1))
+    return np.concatenate(out, axis=1) / (2.0 * SHOULDER_OFFSET_Y)
+
+
+def _fill(x: FloatArray) -> FloatArray:
+    out = np.array(x, dtype=np.float64, copy=True)
+    t = np.arange(out.shape[0])
+    for c in range(out.shape[1]):
+        col = out[:, c]
+        ok = np.isfinite(col)
+        if not ok.all():
+            col[:] = np.interp(t, t[ok], col[ok]) if ok.any() else 0.0
+    return out
+
+
+def _prepared(demo: FloatArray, columns: Sequence[str] | None) -> FloatArray:
+    x = body_points(demo) if columns is None else arm_points(demo, columns)
+    if x.shape[0] < 2:
+        raise ValueError(f"a demonstration must have at least 2 frames, got {x.shape[0]}")
+    if x.shape[0] > _MAX_FRAMES:  # linear resampling: the DTW is quadratic in length
+        src = np.linspace(0.0, 1.0, x.shape[0])
+        dst = np.linspace(0.0, 1.0, _MAX_FRAMES)
+        x = np.stack([np.interp(dst, src, x[:, c]) for c in range(x.shape[1])], axis=1)
+    return x
+
+
+def _scale(x: FloatArray) -> float:
+    return float(np.sqrt(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1))))
+
+
+def dissimilarity(
+    a: FloatArray, b: FloatArray, *, columns: Sequence[str] | None = None
+) -> float:
+    """How differently two demonstrations move, after DTW alignment (see the module).
+
+    ``a`` and ``b``: skeleton frames (T, 15, 3) (``columns=None``) or NAO joint angles
+    (T, len(columns)) in radians, any lengths T ≥ 2. Returns a float ≥ 0; repeats of
+    one movement are mostly below :data:`BODY_THRESHOLD` (skeletons) or
+    :data:`ARM_THRESHOLD` (joint angles).
+    """
+    x, y = _prepared(a, columns), _prepared(b, columns)
+    psi = int(PSI * min(x.shape[0], y.shape[0]))
+    path, _ = dtw_path(x, y, psi=psi)
+    idx = np.asarray(path, dtype=np.int64)
+    rms = float(np.sqrt(np.mean(np.sum((x[idx[:, 0]] - y[idx[:, 1]]) ** 2, axis=1))))
+    scale = max(FLOOR, float(np.sqrt(0.5 * (_scale(x) ** 2 + _scale(y) ** 2))))
+    return rms / scale
+
+
+def dissimilarities(
+    demos: Sequence[FloatArray], *, columns: Sequence[str] | None = None
+) -> FloatArray:
+    """The symmetric (n, n) matrix of :func:`dissimilarity` between ``demos`` (0 on the
+    diagonal)."""
+    n = len(demos)
+    out = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 1, n):
+            out[i, j] = out[j, i] = dissimilarity(demos[i], demos[j], columns=columns)
+    return out
+
+
+def outlier(
+    demos: Sequence[FloatArray],
+    *,
+    columns: Sequence[str] | None = None,
+    threshold: float | None = None,
+) -> int | None:
+    """The index of a demonstration that does not show the others' movement, or None.
+
+    ``demos``: skeleton frames (T_i, 15, 3) each, or joint angles (T_i, len(columns)).
+    With two demonstrations that disagree the second (the newer) is the outlier: one
+    cannot tell which is right, and the person is asked for another. With more, the one
+    with the largest median dissimilarity to the others, if that is above ``threshold``
+    (default :data:`BODY_THRESHOLD`, or :data:`ARM_THRESHOLD` with ``columns``).
+    """
+    n = len(demos)
+    if n < 2:
+        return None
+    if threshold is None:
+        threshold = BODY_THRESHOLD if columns is None else ARM_THRESHOLD
+    d = dissimilarities(demos, columns=columns)
+    if n == 2:
+        return 1 if d[0, 1] > threshold else None
+    score = np.array([np.median(np.delete(d[i], i)) for i in range(n)])
+    worst = int(np.argmax(score))
+    return worst if score[worst] > threshold else None
