@@ -79,6 +79,7 @@ STATES: Final[tuple[str, ...]] = (
     "learn",
     "kinesthetic",
     "stopped",
+    "confirm",
 )
 
 #: The command intents (ARCHITECTURE.md §4); part of the contract.
@@ -114,6 +115,10 @@ EVENT_KINDS: Final[tuple[str, ...]] = (
     "error",
     "adapter",
     "named",
+    "confirm",
+    "ignored",
+    "robot_link",
+    "demo_rejected",
 )
 
 #: Largest accepted payload in bytes (``robot/motion`` has its own, larger limit).
@@ -325,6 +330,7 @@ class StateChanged(Message):
         "learn",
         "kinesthetic",
         "stopped",
+        "confirm",
     ]
     previous: str
     trigger: str
@@ -363,18 +369,25 @@ class InputRejected(Message):
 
 
 class AdapterStatus(Message):
+    """One part of the system in ``status``: ``alive`` (its liveliness token is
+    declared), ``detail`` (what is wrong, e.g. "unreachable; retrying in 4 s") and, for
+    the robot, ``connected`` (its link is up: joint states arrive)."""
+
     alive: bool
     detail: str | None = None
+    connected: bool | None = None
 
 
 class Status(Message):
-    """Answer of the ``status`` queryable."""
+    """Answer of the ``status`` queryable. ``state`` is the machine's state, or
+    ``starting`` while the daemon starts (then ``doing`` says what it is doing)."""
 
     state: str
     robot_id: str
     adapters: dict[str, AdapterStatus]
     movements: list[str]
     estop: bool = False
+    doing: str | None = None
 
 
 class MovementInfo(Message):

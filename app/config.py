@@ -72,6 +72,7 @@ class Timeouts(_Strict):
     classify: float = Field(default=10.0, gt=0.0)
     learn: float = Field(default=30.0, gt=0.0)
     reproduce: float = Field(default=60.0, gt=0.0)
+    confirm: float = Field(default=15.0, gt=0.0, description='waiting for "yes" or "no"')
     name: float = Field(
         default=8.0, gt=0.0, description="how long a name is accepted after learning"
     )
@@ -86,6 +87,15 @@ class FsmSettings(_Strict):
     query_window_as_demo: bool = False
     time_scale: float = Field(default=1.0, gt=0.0, le=10.0)
     kinesthetic_hz: float = Field(default=10.0, gt=0.0, le=50.0)
+    require_robot: bool = Field(
+        default=True,
+        description="play only while a robot is connected (false: the machine runs without "
+        "one, e.g. to try recognition with robot: none)",
+    )
+    check_agreement: bool = Field(
+        default=True,
+        description="ask for another demonstration when one shows a different movement",
+    )
     timeouts: Timeouts = Timeouts()
 
 

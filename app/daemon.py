@@ -1,5 +1,13 @@
 """The daemon: one Zenoh session, the store, the in-process adapters and the FSM thread.
 
+Start-up (:meth:`Daemon.setup`): the bus comes up first and answers ``status`` at once,
+with the state ``starting`` and what it is doing while the movement library is built or
+its classifier trained (progress is logged too); then the machine, its worker and the
+adapters. A stop requested meanwhile (SIGTERM/SIGINT) ends start-up there and the
+daemon shuts down cleanly. An adapter that is not ready (a robot unreachable) is retried
+with back-off; the robot's link (its joint states arriving) is watched and reported in
+``status``, and the machine waits in a safe state while the robot is gone.
+
 Zenoh callbacks only validate and enqueue (``Interaction.post``); the e-stop key and a
 spoken "freeze" latch the safety gate directly in the callback, before anything is
 queued. One thread owns the interaction machine. SIGTERM/SIGINT shut down cleanly:
@@ -19,7 +27,7 @@ from collections.abc import Callable
 from types import FrameType
 from typing import Any
 
-from adapters.base import Adapter, NaomiError
+from adapters.base import Adapter, NaomiError, NotReady
 from adapters.messages import (
     SUFFIX_ESTOP,
     SUFFIX_HEARD,
@@ -40,11 +48,11 @@ from app.bus import Bus
 from app.config import AppConfig
 from app.cpu_latency import CpuLatencyRequest
 from app.library import MovementLibrary
-from app.ports import BusEmitter, BusRobot, BusSpeech, CommandGate
+from app.machine_outputs import BusEmitter, BusRobot, BusSpeech, CommandGate
 from app.store import Store
 from app.wiring import adapter_context, build_adapter
 from fsm import commands
-from fsm.fakes import ThreadBackground
+from fsm.interfaces import Options
 from fsm.lines import load_lines
 from fsm.machine import (
     ComponentChanged,
@@ -54,9 +62,10 @@ from fsm.machine import (
     Latched,
     MotionFinished,
     RobotAngles,
+    RobotLink,
     Shutdown,
 )
-from fsm.ports import Options
+from fsm.worker import Worker
 
 log = logging.getLogger(__name__)
 
@@ -103,7 +112,74 @@ def fsm_options(cfg: AppConfig) -> Options:
         imitation_speed=cfg.imitation.speed,
         mirror=cfg.imitation.mirror,
         timeouts=f.timeouts.model_dump(),
+        check_agreement=f.check_agreement,
     )
+
+
+#: Seconds without ``robot/state`` after which the robot's link counts as down (the
+#: adapters publish it at 50 Hz or more; a loaded machine may pause a few hundred ms).
+ROBOT_STALE_S = 2.0
+#: Back-off of an adapter that was not ready at start: first and longest wait, s.
+RETRY_MIN_S = 1.0
+RETRY_MAX_S = 8.0
+#: How often start-up progress is logged while the library is set up, s.
+PROGRESS_EVERY_S = 10.0
+
+
+def install_stop_handlers(stop: threading.Event) -> None:
+    """SIGTERM and SIGINT set ``stop`` (main thread only; elsewhere nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        log.info("signal %d: shutting down", signum)
+        stop.set()
+
+    signal.signal(signal.SIGTERM, handler)
+    signal.signal(signal.SIGINT, handler)
+
+
+class RobotLinkWatch:
+    """Whether the robot can be commanded: its liveliness token is there and its joint
+    states arrive (``robot/state`` within :data:`ROBOT_STALE_S`). Thread-safe."""
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic) -> None:
+        self._clock = clock
+        self._lock = threading.Lock()
+        self.alive = False
+        self.last_state = -1e18
+        self.problem: str | None = None  # why the adapter is not there (start-up retry)
+        self.up = False
+
+    def state_seen(self) -> None:
+        with self._lock:
+            self.last_state = self._clock()
+
+    def check(self) -> tuple[bool, str] | None:
+        """(up, detail) when the link changed since the last check, else None."""
+        with self._lock:
+            silent = self._clock() - self.last_state
+            up = self.alive and silent < ROBOT_STALE_S
+            if up == self.up:
+                return None
+            self.up = up
+            if up:
+                return True, ""
+            if self.problem:
+                return False, self.problem
+            if not self.alive:
+                return False, "no robot adapter on the bus"
+            return False, f"no joint states from the robot for {silent:.1f} s"
+
+    def detail(self) -> str | None:
+        with self._lock:
+            if self.up:
+                return None
+            if self.problem:
+                return self.problem
+            if self.alive:
+                return "the robot adapter runs but the robot does not answer"
+            return None
 
 
 class Daemon:
@@ -116,19 +192,32 @@ class Daemon:
         self.gate = CommandGate()
         self.adapters: dict[str, Adapter] = {}
         self.alive: dict[str, bool] = {}
+        self.link = RobotLinkWatch()
+        self._problems: dict[str, str] = {}  # adapters not started yet: why
+        self._lock = threading.Lock()
         self._stop = threading.Event()
+        self._closing = threading.Event()
+        self._threads: list[threading.Thread] = []
         self._fsm_thread: threading.Thread | None = None
+        self._library_thread: threading.Thread | None = None
         self._closed = False
+        self.doing = "starting"
+        self.started = False
         self.library: MovementLibrary | None = None
         self.machine: Interaction | None = None
+        self.worker: Worker | None = None
         self.emitter: BusEmitter | None = None
         self.robot: BusRobot | None = None
         self.cpu_latency: CpuLatencyRequest | None = None
 
     # lifecycle ---------------------------------------------------------------
 
-    def setup(self) -> None:
+    def setup(self, stop: threading.Event | None = None) -> bool:
+        """Start everything; False if ``stop`` was set before start-up finished (then
+        only :meth:`close` is left to do). Raises :class:`NaomiError` when the daemon
+        cannot run (another daemon for this robot, a store it cannot open)."""
         cfg = self.cfg
+        stop = stop or self._stop
         tune_allocator()
         self.bus.setup()
         if "daemon" in self.bus.alive(timeout=1.0):
@@ -143,47 +232,162 @@ class Daemon:
         self.store.setup()
         self.store.begin_session({"robot_id": cfg.robot_id, "pid": os.getpid()})
         self.library = MovementLibrary(cfg, self.store)
-        self.library.setup()
+        # the bus answers from now on: ``status`` says "starting" and what it does
+        self.bus.serve(SUFFIX_STATUS, lambda _: self.status())
+        self.bus.serve(
+            SUFFIX_MOVEMENTS,
+            lambda _: self.library.names() if self.started and self.library else [],
+        )
+        self.bus.serve(f"{SUFFIX_MOVEMENTS}/*", self._movement_info)
+        self.bus.watch_alive(self._on_alive)
+        self.bus.declare_alive("daemon")
+        if not self._setup_library(stop):
+            return False
         lines = load_lines(cfg.lang)
         self.robot = BusRobot(self.bus, self.gate)
         self.emitter = BusEmitter(self.bus, self.store, self.gate)
+        self.worker = Worker()
         self.machine = Interaction(
             options=fsm_options(cfg),
             library=self.library,
             robot=self.robot,
             speech=BusSpeech(self.bus, lines, cfg.lang),
             emitter=self.emitter,
-            background=ThreadBackground(),
+            background=self.worker,
             detector=_calibration_detector(cfg),
+            robot_ready=not cfg.fsm.require_robot,
         )
         self._subscribe()
-        self.bus.serve(SUFFIX_STATUS, lambda _: self.status())
-        self.bus.serve(SUFFIX_MOVEMENTS, lambda _: self.library.names() if self.library else [])
-        self.bus.serve(f"{SUFFIX_MOVEMENTS}/*", self._movement_info)
-        self.bus.watch_alive(self._on_alive)
         self._fsm_thread = threading.Thread(target=self.machine.run, name="naomi-fsm", daemon=True)
         self._fsm_thread.start()
+        self.doing = "starting the adapters"
         ctx = adapter_context(cfg, self.library.names())
-        for section in ("robot", "speech_out", "skeleton", "speech_in"):
-            try:
-                adapter = build_adapter(section, cfg, self.bus, ctx)
-                if adapter is None:
-                    continue
-                adapter.setup()
-            except Exception as err:  # the daemon runs on without it, in a safe state
-                kind = "" if isinstance(err, NaomiError) else f"{type(err).__name__}: "
-                log.error("%s adapter could not start: %s%s", section, kind, err)
-                self.emitter.event("error", reason=f"{section} adapter: {kind}{err}")
-                continue
-            self.adapters[section] = adapter
-        self.bus.declare_alive("daemon")
+        self._start_adapter("robot", ctx)
+        if "robot" in self.adapters:  # in this process: let its link come up first, so
+            self._await_link(2.0)  # the child is not told the robot is missing
+        self._spawn("naomi-robot-link", self._watch_link)
+        for section in ("speech_out", "skeleton", "speech_in"):
+            self._start_adapter(section, ctx)
         self._check_links()
+        self.started = True
+        self.doing = "running"
         log.info(
             "naomi daemon up: robot_id=%s, adapters=%s, movements=%d",
             cfg.robot_id,
             sorted(self.adapters),
             len(self.library.names()),
         )
+        return True
+
+    def _setup_library(self, stop: threading.Event) -> bool:
+        """Build/load the movement library on a thread of its own, logging progress,
+        until done (True) or ``stop`` is set (False). Its errors are raised here."""
+        library = self.library
+        assert library is not None
+        failure: list[BaseException] = []
+
+        def work() -> None:
+            try:
+                library.setup()
+            except BaseException as err:  # handed to the main thread
+                failure.append(err)
+
+        t0 = time.monotonic()
+        self.doing = "setting up the movement library"
+        thread = threading.Thread(target=work, name="naomi-library-setup", daemon=True)
+        self._library_thread = thread
+        thread.start()
+        next_log = t0 + PROGRESS_EVERY_S
+        while thread.is_alive():
+            if stop.wait(0.2):
+                log.info("stopped while starting (%s)", library.doing)
+                return False
+            if time.monotonic() >= next_log:
+                next_log += PROGRESS_EVERY_S
+                log.info("starting: %s (%.0f s so far)", library.doing, time.monotonic() - t0)
+        if failure:
+            raise failure[0]
+        log.info("movement library ready in %.1f s", time.monotonic() - t0)
+        return True
+
+    def _spawn(self, name: str, target: Callable[[], None]) -> None:
+        thread = threading.Thread(target=target, name=name, daemon=True)
+        self._threads.append(thread)
+        thread.start()
+
+    def _start_adapter(self, section: str, ctx: Any) -> None:
+        """Build and set up one in-process adapter; one that is not ready yet (a robot
+        unreachable) is retried with back-off on a thread of its own."""
+        if not self._try_adapter(section, ctx, first=True):
+            self._spawn(f"naomi-retry-{section}", lambda: self._retry_adapter(section, ctx))
+
+    def _try_adapter(self, section: str, ctx: Any, *, first: bool, wait: float = 0.0) -> bool:
+        """True when done (started, not configured, or failed for good)."""
+        adapter: Adapter | None = None
+        try:
+            adapter = build_adapter(section, self.cfg, self.bus, ctx)
+            if adapter is None:
+                return True
+            adapter.setup()
+        except NotReady as err:
+            if adapter is not None:
+                _close_quietly(adapter)
+            retry = RETRY_MIN_S if first else min(2 * wait, RETRY_MAX_S)
+            problem = f"{err} (retrying in {retry:.0f} s)"
+            with self._lock:
+                self._problems[section] = problem
+                if section == "robot":
+                    self.link.problem = problem
+            (log.warning if first else log.info)("%s adapter not ready: %s", section, problem)
+            if first and self.emitter is not None:
+                self.emitter.event("error", reason=f"{section} adapter: {err}")
+            return False
+        except Exception as err:  # the daemon runs on without it, in a safe state
+            kind = "" if isinstance(err, NaomiError) else f"{type(err).__name__}: "
+            log.error("%s adapter could not start: %s%s", section, kind, err)
+            with self._lock:
+                self._problems[section] = f"{kind}{err}"
+            if self.emitter is not None:
+                self.emitter.event("error", reason=f"{section} adapter: {kind}{err}")
+            return True
+        with self._lock:
+            self.adapters[section] = adapter
+            self._problems.pop(section, None)
+            if section == "robot":
+                self.link.problem = None
+        if not first:
+            log.info("%s adapter ready", section)
+        return True
+
+    def _retry_adapter(self, section: str, ctx: Any) -> None:
+        wait = RETRY_MIN_S
+        while not self._closing.wait(wait):
+            if self._try_adapter(section, ctx, first=False, wait=wait):
+                return
+            wait = min(2 * wait, RETRY_MAX_S)
+
+    def _watch_link(self) -> None:
+        """Tell the machine when the robot's link goes down or comes back."""
+        while not self._closing.wait(0.25):
+            self._check_link()
+
+    def _check_link(self) -> bool:
+        """Report a change of the robot's link (log, machine); whether it is up."""
+        change = self.link.check()
+        if change is not None:
+            up, detail = change
+            if up:
+                log.info("robot link up")
+            else:
+                log.warning("robot link down: %s", detail)
+            if self.machine is not None and self.cfg.fsm.require_robot:
+                self.machine.post(RobotLink(up, detail))
+        return self.link.up
+
+    def _await_link(self, timeout: float) -> None:
+        deadline = time.monotonic() + timeout
+        while not self._check_link() and time.monotonic() < deadline:
+            time.sleep(0.02)
 
     def _subscribe(self) -> None:
         machine = self.machine
@@ -191,6 +395,7 @@ class Daemon:
         assert machine is not None and robot is not None
         languages = tuple(self.cfg.languages)
         clock = time.monotonic
+        link = self.link
 
         def on_skeleton(msg: SkeletonFrame) -> None:
             machine.post(Frame(msg.t, msg.joints, clock()))
@@ -207,9 +412,10 @@ class Daemon:
             machine.post(Latched(msg.reason or "control/estop"))
 
         def on_state(msg: JointState) -> None:
+            link.state_seen()
             angles = msg.as_dict()
             robot.on_state(angles)
-            if machine.state == "kinesthetic":
+            if machine.wants_robot_angles:
                 machine.post(RobotAngles(angles, clock()))
 
         def on_done(msg: MotionDone) -> None:
@@ -241,23 +447,27 @@ class Daemon:
     def run(self, stop: threading.Event | None = None) -> None:
         """Block until ``stop`` is set or SIGTERM/SIGINT arrives."""
         event = stop or self._stop
-        if threading.current_thread() is threading.main_thread():
-
-            def handler(signum: int, frame: FrameType | None) -> None:
-                log.info("signal %d: shutting down", signum)
-                event.set()
-
-            signal.signal(signal.SIGTERM, handler)
-            signal.signal(signal.SIGINT, handler)
+        install_stop_handlers(event)
         while not event.wait(0.5):
             if self._fsm_thread is not None and not self._fsm_thread.is_alive():
                 log.error("the FSM thread died; shutting down")
                 break
 
+    @property
+    def setup_running(self) -> bool:
+        """Whether the library's start-up work is still running (stopped while starting)."""
+        return self._library_thread is not None and self._library_thread.is_alive()
+
     def close(self) -> None:
+        """Shut down in order: safe posture, machine, worker, adapters, bus, store.
+
+        Stopped during start-up, the library's start-up thread may still run (Python
+        cannot interrupt it): the store is then left open for it (SQLite keeps a
+        half-done write out) and ends with the process."""
         if self._closed:
             return
         self._closed = True
+        self._closing.set()
         if self.robot is not None and not self.gate.latched:
             try:
                 self.robot.safe_posture()
@@ -267,13 +477,25 @@ class Daemon:
             self.machine.post(Shutdown())
         if self._fsm_thread is not None:
             self._fsm_thread.join(timeout=10)
-        for name, adapter in reversed(list(self.adapters.items())):
+        if self.worker is not None and not self.worker.close(timeout=10):
+            log.warning("background work still running at shutdown")
+        for thread in self._threads:
+            thread.join(timeout=10)
+        with self._lock:
+            adapters = list(self.adapters.items())
+        for name, adapter in reversed(adapters):
             try:
                 adapter.close()
             except Exception:
                 log.exception("adapter %s did not close cleanly", name)
         self.bus.close()
-        self.store.close()
+        if self.setup_running:
+            try:
+                self.store.end_session()
+            except Exception:
+                log.exception("could not end the session")
+        else:
+            self.store.close()
         if self.cpu_latency is not None:
             self.cpu_latency.release()
         log.info("naomi daemon stopped")
@@ -283,19 +505,38 @@ class Daemon:
     def _on_alive(self, component: str, alive: bool) -> None:
         was = self.alive.get(component)
         self.alive[component] = alive
+        if component == "robot":
+            self.link.alive = alive
         if self.machine is not None and was is not None and was != alive:
             self.machine.post(ComponentChanged(component, alive))
 
     def status(self) -> Status:
-        state = self.machine.state if self.machine else "idle"
+        with self._lock:
+            problems = dict(self._problems)
+        adapters = {
+            name: AdapterStatus(alive=alive, detail=problems.get(name))
+            for name, alive in self.alive.items()
+        }
+        for name, problem in problems.items():
+            adapters.setdefault(name, AdapterStatus(alive=False, detail=problem))
+        if "robot" in adapters or self.cfg.fsm.require_robot:
+            robot = adapters.get("robot", AdapterStatus(alive=False))
+            adapters["robot"] = robot.model_copy(
+                update={"connected": self.link.up, "detail": robot.detail or self.link.detail()}
+            )
+        if self.started and self.machine is not None:
+            state, doing = self.machine.state, None
+        else:
+            library = self.library.doing if self.library is not None else ""
+            state = "starting"
+            doing = library if self.doing == "setting up the movement library" else self.doing
         return Status(
             state=state,
             robot_id=self.cfg.robot_id,
-            adapters={
-                name: AdapterStatus(alive=alive) for name, alive in sorted(self.alive.items())
-            },
-            movements=self.library.names() if self.library else [],
+            adapters=dict(sorted(adapters.items())),
+            movements=self.library.names() if self.started and self.library else [],
             estop=self.gate.latched,
+            doing=doing,
         )
 
     def _movement_info(self, suffix: str) -> Any:
@@ -304,6 +545,13 @@ class Daemon:
             return None
         info = self.library.info(name)
         return info if info is not None else {"error": f"no movement named {name!r}"}
+
+
+def _close_quietly(adapter: Adapter) -> None:
+    try:
+        adapter.close()
+    except Exception:
+        log.debug("closing an adapter that did not start failed", exc_info=True)
 
 
 def _calibration_detector(cfg: AppConfig) -> Callable[[Any, float], bool] | None:

@@ -1,5 +1,5 @@
 """The movement library: the store, the generaliser, the classifier and retargeting,
-behind the machine's :class:`fsm.ports.Library` port.
+behind the machine's :class:`fsm.interfaces.Library` port.
 
 On first start with an empty store naomi creates the original system's movements by
 running its own pipeline: synthetic demonstrations (two bodies — a child and an adult —
@@ -29,7 +29,7 @@ from adapters.messages import MovementInfo
 from app.config import AppConfig
 from app.store import Store, StoredMovement
 from fsm.commands import normalise_name
-from fsm.ports import Classification, Demo, Motion
+from fsm.interfaces import Classification, Demo, Motion
 from models.body import JOINTS, N_JOINTS
 from models.generalize import Signature, generalize
 from models.nao import IMITATION_JOINTS
@@ -158,7 +158,7 @@ def estimate_rate(times: FloatArray, default: float = 30.0) -> float:
 
 
 class MovementLibrary:
-    """:class:`fsm.ports.Library` over the store and the models (thread-safe)."""
+    """:class:`fsm.interfaces.Library` over the store and the models (thread-safe)."""
 
     def __init__(self, cfg: AppConfig, store: Store) -> None:
         self.cfg = cfg
@@ -173,6 +173,8 @@ class MovementLibrary:
         # the classifier update of the last learned movement, running after learn()
         self._update: threading.Thread | None = None
         self._after_lock = threading.Lock()
+        #: What :meth:`setup` is doing (the daemon's ``status`` while it starts).
+        self.doing = "not started"
 
     # lifecycle ---------------------------------------------------------------
 
@@ -180,12 +182,21 @@ class MovementLibrary:
         """Create the built-in movements if the store has none; load or train the
         classifier."""
         if self.cfg.library.builtin and not self.store.names():
+            self._doing("building the default movement library (first start)")
             t0 = time.perf_counter()
             build_builtin(self.store)
             log.info("built the default movement library in %.1f s", time.perf_counter() - t0)
         self._names = self.store.names()
+        if self._names:
+            self._doing(f"loading or training the classifier ({len(self._names)} movements)")
         self._classifier = self._load_or_train() if self._names else None
+        self._doing("warming up")
         self._warm_up()
+        self._doing("ready")
+
+    def _doing(self, what: str) -> None:
+        self.doing = what
+        log.info("movement library: %s", what)
 
     def _warm_up(self) -> None:
         """Compute every stored movement's motion, generalise two small synthetic
@@ -274,7 +285,7 @@ class MovementLibrary:
         except OSError as err:
             log.warning("could not cache the classifier at %s: %s", path, err)
 
-    # fsm.ports.Library -------------------------------------------------------
+    # fsm.interfaces.Library -------------------------------------------------------
 
     def names(self) -> list[str]:
         with self._lock:
@@ -426,6 +437,13 @@ class MovementLibrary:
         with self._lock:
             self._motions[name] = motion
         return motion
+
+    def adapt(self, name: str, frames: FloatArray, times: FloatArray) -> None:
+        """:meth:`fsm.interfaces.Library.adapt`: the window ``frames`` (T, 15, 3) was
+        confirmed to be ``name``. For now only logged (adaptation comes with issue 12)."""
+        log.info("movement %r confirmed on a window of %d frames (%.1f s); recognition is "
+                 "not adapted yet", name, len(frames),
+                 float(times[-1] - times[0]) if len(times) > 1 else 0.0)
 
     def info(self, name: str) -> MovementInfo | None:
         stored = self.store.get(name)

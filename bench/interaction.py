@@ -13,14 +13,14 @@ frames (:class:`tests.scenario_helpers.Child`).
   the daemon) and the first ``robot/state`` in which the simulated arms have moved.
   Target: under 100 ms.
 * **Learning case.** "learn this movement", three demonstrations between "start" and
-  "stop". The machine learns as soon as the last demonstration's "stop" arrives (it does
-  not wait for the name: :mod:`fsm.table`, ``stop`` from ``record_demo`` with
-  ``demos_complete_with_current`` → ``learn``, whose entry submits the learning at
-  once). Measured: from sending that "stop" to the learned movement's ``robot/motion``
-  and to the arms moving, in two variants — the name given before the demonstrations
-  ("call it …" while listening: learning stores under it directly), and the name given
-  when the robot asks for it (during ``learn``: the movement is stored under a default
-  name and renamed). Target: under 1 s.
+  "stop". The machine learns as soon as the last demonstration's "stop" arrives
+  (:mod:`fsm.table`: ``stop`` from ``record_demo`` with ``demos_complete_with_window`` →
+  ``learn``, whose entry submits the learning at once); it announces and reproduces the
+  movement once it has its name. Measured: from sending that "stop" to the learned
+  movement's ``robot/motion`` and to the arms moving, in two variants — the name given
+  before the demonstrations ("call it …" while listening: learning stores under it
+  directly), and the name given when the robot asks for it (during ``learn``: the
+  movement is stored under a default name and renamed). Target: under 1 s.
 
 The FSM runs at ``--time-scale`` (default 0.25: the 5 s window lasts 1.25 s of wall time;
 the child lives in the same scaled time, so the window still holds 5 s of movement and

@@ -1,9 +1,10 @@
-"""Public fakes of the machine's ports: real, small implementations for tests and for
-running the machine without a bus. They record what they were asked to do."""
+"""Public fakes of the machine's interfaces (:mod:`fsm.interfaces`), for tests: real,
+small implementations that record what they were asked to do. The daemon never uses
+them (its collaborators are :mod:`app.machine_outputs`, :class:`app.library.MovementLibrary`
+and :class:`fsm.worker.Worker`)."""
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -11,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from fsm.ports import Classification, Demo, Motion
+from fsm.interfaces import Classification, Demo, Motion
 
 
 class RecordingRobot:
@@ -78,44 +79,76 @@ class RecordingEmitter:
         return [s for s, _, _ in self.states]
 
 
+class FinishedJob:
+    """A job that has already run (it cannot be cancelled any more)."""
+
+    def cancel(self) -> bool:
+        return False
+
+
+class HeldJob:
+    """A job of :class:`HeldBackground`, waiting until the test runs it."""
+
+    def __init__(
+        self, work: Callable[[], Any], done: Callable[[Any, BaseException | None], None]
+    ) -> None:
+        self.work = work
+        self.done = done
+        self.cancelled = False
+        self.ran = False
+
+    def cancel(self) -> bool:
+        if not self.ran:
+            self.cancelled = True
+        return self.cancelled
+
+    def run(self) -> None:
+        if self.cancelled or self.ran:
+            return
+        self.ran = True
+        try:
+            result = self.work()
+        except Exception as err:
+            self.done(None, err)
+        else:
+            self.done(result, None)
+
+
 class InlineBackground:
     """Runs work at once on the caller's thread (deterministic tests)."""
 
     def submit(
         self, work: Callable[[], Any], done: Callable[[Any, BaseException | None], None]
-    ) -> None:
+    ) -> FinishedJob:
         try:
             result = work()
         except Exception as err:
             done(None, err)
         else:
             done(result, None)
+        return FinishedJob()
 
 
-class ThreadBackground:
-    """Runs work on one worker thread at a time (the daemon's choice)."""
+class HeldBackground:
+    """Holds every job until the test runs it (:meth:`run_all`): slow or hung work."""
 
     def __init__(self) -> None:
-        self._threads: list[threading.Thread] = []
+        self.jobs: list[HeldJob] = []
 
     def submit(
         self, work: Callable[[], Any], done: Callable[[Any, BaseException | None], None]
-    ) -> None:
-        def run() -> None:
-            try:
-                result = work()
-            except Exception as err:
-                done(None, err)
-            else:
-                done(result, None)
+    ) -> HeldJob:
+        job = HeldJob(work, done)
+        self.jobs.append(job)
+        return job
 
-        t = threading.Thread(target=run, name="naomi-learn", daemon=True)
-        self._threads = [x for x in self._threads if x.is_alive()] + [t]
-        t.start()
+    @property
+    def pending(self) -> list[HeldJob]:
+        return [j for j in self.jobs if not (j.ran or j.cancelled)]
 
-    def join(self, timeout: float = 10.0) -> None:
-        for t in self._threads:
-            t.join(timeout)
+    def run_all(self) -> None:
+        for job in self.pending:
+            job.run()
 
 
 @dataclass
@@ -125,6 +158,7 @@ class ScriptedLibrary:
     known: dict[str, Motion] = field(default_factory=dict)
     answer: Callable[[NDArray[np.float64]], Classification] | None = None
     learned: list[tuple[str, list[Demo]]] = field(default_factory=list)
+    adapted: list[tuple[str, int]] = field(default_factory=list)
     fail_learning: bool = False
 
     def names(self) -> list[str]:
@@ -149,6 +183,12 @@ class ScriptedLibrary:
 
     def motion(self, name: str) -> Motion | None:
         return self.known.get(name)
+
+    def adapt(self, name: str, frames: NDArray[np.float64], times: NDArray[np.float64]) -> None:
+        """Records (name, number of frames)."""
+        if len(frames) != len(times):
+            raise ValueError(f"frames ({len(frames)}) and times ({len(times)}) differ")
+        self.adapted.append((name, len(frames)))
 
 
 def simple_motion(duration: float = 1.0) -> Motion:

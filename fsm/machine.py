@@ -2,20 +2,24 @@
 
 Everything that happens reaches the controller as an input posted to its queue
 (:meth:`Interaction.post`) — an utterance, a skeleton frame, robot joint states, a
-finished motion, finished background work — and is handled on the controller's own
-thread (:meth:`run`), or synchronously by :meth:`drain` in tests. Timeouts are kept in
-a heap and fire from the same loop, so the machine is deterministic under a fake clock.
+finished motion, the robot's link going down or up, finished background work — and is
+handled on the controller's own thread (:meth:`run`), or synchronously by
+:meth:`drain` in tests. Timeouts are kept in a heap and fire from the same loop, so the
+machine is deterministic under a fake clock.
 
-Skeleton frames do not go through ``transitions`` (that would cost more than the whole
-per-frame budget): in the mirroring states they are retargeted and sent to the robot
-directly; state changes use the ``transitions`` machine (queued, with
-``on_exception``), and every real transition is published through
-:meth:`Emitter.state_changed`.
+The controller decides nothing by looking at its state: it turns each input into a
+trigger of the table (with the input's data as keyword arguments) and the table
+decides, through its conditions, what happens; the methods below are those conditions
+and the callbacks the table names. What it does per skeleton frame (mirroring,
+recording, the calibration trigger) is looked up in the table's per-state sets:
+frames do not go through ``transitions`` (that would cost more than the whole
+per-frame budget). A command that no transition takes is answered with the table's
+spoken hint (:func:`fsm.table.hint`) and an ``ignored`` event. Every real transition
+is published through :meth:`Emitter.state_changed`.
 """
 
 from __future__ import annotations
 
-import contextlib
 import heapq
 import itertools
 import logging
@@ -30,17 +34,36 @@ import numpy as np
 from transitions import EventData, Machine
 
 from adapters.messages import STATES
-from fsm.commands import Intent, normalise_name
-from fsm.ports import Background, Classification, Demo, Emitter, Library, Options, Robot, Speech
-from fsm.table import INTENT_TRIGGERS, TRANSITIONS
+from fsm.commands import Intent, display_name, normalise_name
+from fsm.interfaces import (
+    Background,
+    Classification,
+    Demo,
+    Emitter,
+    Job,
+    Library,
+    Options,
+    Robot,
+    Speech,
+)
+from fsm.table import (
+    FRAME_TRIGGERS,
+    MIRRORING,
+    RECORDING,
+    ROBOT_HINT,
+    ROBOT_INTENTS,
+    TIMED,
+    expanded,
+    hint,
+    triggers_by_state,
+)
+from models import agreement
 from models.body import frame_to_array
 from models.nao import KINESTHETIC_JOINTS
 from models.retarget import Retargeter
 
 log = logging.getLogger(__name__)
 
-#: States in which the robot mirrors the user's arms.
-MIRRORING = frozenset({"imitate", "record", "listen", "record_demo"})
 #: Joints a frame must hold to count as a tracked user.
 _CORE = ("torso", "left_shoulder", "right_shoulder")
 #: Longest sleep of the controller's thread between inputs, s (it wakes earlier for a
@@ -98,8 +121,16 @@ class ComponentChanged:
 
 
 @dataclass(frozen=True)
+class RobotLink:
+    """The robot can (``up``) or cannot be commanded; ``detail`` says why."""
+
+    up: bool
+    detail: str = ""
+
+
+@dataclass(frozen=True)
 class WorkDone:
-    """Background work (``classify`` or ``learn``) finished."""
+    """Background work (``classify``, ``learn`` or ``adapt``) finished."""
 
     token: int
     kind: str
@@ -114,7 +145,15 @@ class Shutdown:
 
 
 Input = (
-    Heard | Frame | RobotAngles | MotionFinished | Latched | ComponentChanged | WorkDone | Shutdown
+    Heard
+    | Frame
+    | RobotAngles
+    | MotionFinished
+    | Latched
+    | ComponentChanged
+    | RobotLink
+    | WorkDone
+    | Shutdown
 )
 
 
@@ -126,14 +165,29 @@ class _Timer:
     entry: int = field(compare=False)
 
 
+@dataclass(frozen=True)
+class _Answer:
+    """The last classification and the window it was made on."""
+
+    result: Classification
+    frames: np.ndarray[Any, Any]
+    times: np.ndarray[Any, Any]
+
+
+#: Timer names → the trigger they fire.
+_TIMER_TRIGGERS = {"window": "window_done", "name": "name_timeout", "timeout": "timeout"}
+
+
 # --------------------------------------------------------------------------- controller
 
 
 class Interaction:
     """The interaction state machine and its controller.
 
-    ``state`` is one of :data:`adapters.messages.STATES`. Ports are the small interfaces
-    of :mod:`fsm.ports`; ``clock`` is monotonic seconds (tests pass a fake one).
+    ``state`` is one of :data:`adapters.messages.STATES`. The collaborators are the
+    interfaces of :mod:`fsm.interfaces`; ``clock`` is monotonic seconds (tests pass a
+    fake one); ``robot_ready`` whether the robot can be commanded at start (the daemon
+    starts with False and posts :class:`RobotLink` as the link comes and goes).
     """
 
     state: str
@@ -150,6 +204,7 @@ class Interaction:
         background: Background,
         clock: Callable[[], float] = time.monotonic,
         detector: Callable[[np.ndarray[Any, Any], float], bool] | None = None,
+        robot_ready: bool = True,
     ) -> None:
         self.options = options
         self.library = library
@@ -164,6 +219,13 @@ class Interaction:
         self._entry = 0  # incremented on every state entry (invalidates stale timers)
         self._retargeter = Retargeter(mirror=options.mirror)
         self._detector = detector
+        self._triggers = triggers_by_state()
+        self._frame_triggers = {
+            s: tuple(t for t in FRAME_TRIGGERS if t in self._triggers[s]) for s in STATES
+        }
+        #: Whether the robot can be commanded (its link is up).
+        self.robot_ready = robot_ready
+        self._robot_announced_lost = False
         # user tracking
         self.user_present = False
         self._last_seen = -1e18
@@ -176,23 +238,30 @@ class Interaction:
         self._touch_last = -1e18
         self.demos: list[Demo] = []
         self._last_demo_ok = False
-        # learning, naming, reproduction
+        self._odd: int | None = None  # set by _agrees
+        self._odd_number = 0  # the odd one's number, as said
+        self._aside: Demo | None = None  # the last demonstration left out
+        # classification, learning, naming, reproduction
         self._work_token = 0
+        self._job: Job | None = None
+        self._answer: _Answer | None = None
         self._to_play: str | None = None
         self._play_line: tuple[str, dict[str, Any]] | None = None
-        self._requested: str | None = None
         self._motion_id: str | None = None
         self._motion_seq = itertools.count(1)
         self._pending_name: str | None = None
+        self._learn_named = False  # learn() was given a name
+        self._learned: str | None = None  # what learn() stored, this lesson
         self._name_target: str | None = None
         self._name_deadline = -1e18
         self._asked_name = False
         self._stopping = False
+        self._taken = False  # set by every transition taken (see _fire)
 
         self.machine = Machine(
             model=self,
             states=list(STATES),
-            transitions=[dict(t) for t in TRANSITIONS],
+            transitions=expanded(),
             initial="idle",
             auto_transitions=False,
             queued=True,
@@ -202,6 +271,11 @@ class Interaction:
             on_exception="_on_exception",
             ignore_invalid_triggers=True,
         )
+
+    @property
+    def wants_robot_angles(self) -> bool:
+        """Whether robot joint states are being recorded (kinesthetic teaching)."""
+        return self._touch_recording
 
     # ------------------------------------------------------------------ loop
 
@@ -255,18 +329,28 @@ class Interaction:
 
     def _fault(self, err: BaseException) -> None:
         self.emitter.event("error", reason=f"{type(err).__name__}: {err}")
-        if self.state != "stopped":
-            try:
-                self.trigger("fault")
-            except Exception:
-                log.exception("could not reach the stopped state; forcing it")
-                self._force_stopped()
+        try:
+            self._fire("fault")
+        except Exception:
+            log.exception("could not reach the stopped state; forcing it")
+            self._force_stopped()
 
     def _force_stopped(self) -> None:
         previous = self.state
         self.machine.set_state("stopped")
         self.robot.stop_motion()
         self.emitter.state_changed("stopped", previous, "fault")
+
+    def _fire(self, trigger: str, **data: Any) -> bool:
+        """Fire ``trigger`` with ``data`` if the current state has a transition for it.
+
+        Returns whether a transition (internal ones included) was taken; inside a
+        callback the trigger is queued and runs after the current transition (False)."""
+        if trigger not in self._triggers[self.state]:
+            return False
+        self._taken = False
+        self.trigger(trigger, **data)  # a queued machine's trigger() is always True
+        return self._taken
 
     # ------------------------------------------------------------------ inputs
 
@@ -280,15 +364,15 @@ class Interaction:
         elif isinstance(item, MotionFinished):
             if item.motion_id == self._motion_id:
                 self._motion_id = None
-                if self.state == "reproduce":
-                    if self._to_play:
-                        self.emitter.event("reproduced", movement=self._to_play, ok=item.ok)
-                    self.trigger("motion_done")
+                self._fire(
+                    "motion_done", movement=self._to_play, ok=item.ok, reason=item.reason
+                )
         elif isinstance(item, Latched):
-            if self.state != "stopped":
-                self.trigger("freeze")
+            self._fire("freeze")
         elif isinstance(item, ComponentChanged):
-            self._on_component(item)
+            self.emitter.event("adapter", component=item.component, alive=item.alive)
+        elif isinstance(item, RobotLink):
+            self._on_robot_link(item)
         elif isinstance(item, WorkDone):
             self._on_work_done(item)
         elif isinstance(item, Shutdown):
@@ -304,32 +388,33 @@ class Interaction:
         if not self.user_present:
             self.user_present = True
             self.emitter.event("user_found")
-            if self.state == "idle" and not self.options.require_calibration:
-                self.trigger("user_found")
-        if (
-            self.state == "idle"
-            and self.options.require_calibration
-            and self._detector
-            and self._detector(frame_to_array(joints), f.arrival)
-        ):
-            self.trigger("calibrated")
-        if self.state in MIRRORING:
+            self._fire("user_found")
+        for trigger in self._frame_triggers[self.state]:
+            self._fire(trigger, joints=joints, arrival=f.arrival)
+        state = self.state
+        if state in MIRRORING:
             angles = self._retargeter.update(f.joints, f.t)
             if angles:
                 self.robot.command(angles, self.options.imitation_speed)
-        if self.state in {"record", "record_demo"}:
+        if state in RECORDING:
             self._window_t.append(f.t)
             self._window.append(frame_to_array(joints))
 
-    def _on_component(self, c: ComponentChanged) -> None:
-        self.emitter.event("adapter", component=c.component, alive=c.alive)
-        if c.component == "robot" and not c.alive and self.state in ("reproduce", "kinesthetic"):
-            # nothing can finish a motion or record the arms without the robot
-            self.emitter.event("error", reason="the robot adapter went away")
-            self.trigger("cancel")
+    def _on_robot_link(self, link: RobotLink) -> None:
+        if link.up == self.robot_ready:
+            return
+        self.robot_ready = link.up
+        self.emitter.event("robot_link", up=link.up, reason=link.detail or None)
+        if link.up:
+            log.info("the robot is back%s", f" ({link.detail})" if link.detail else "")
+            self._fire("robot_back")
+        else:
+            log.warning("the robot is gone%s: waiting for it",
+                        f" ({link.detail})" if link.detail else "")
+            self._fire("robot_lost")
 
     def _on_robot_angles(self, r: RobotAngles) -> None:
-        if self.state != "kinesthetic" or not self._touch_recording:
+        if not self._touch_recording:
             return
         if r.arrival - self._touch_last < 1.0 / self.options.kinesthetic_hz - 1e-3:
             return
@@ -341,82 +426,72 @@ class Interaction:
 
     def _on_heard(self, h: Heard) -> None:
         intent = h.intent
-        now = self.clock()
-        if intent is None:
-            # A bare name, when one was asked for.
-            if self._asked_name and (self.state == "learn" or now < self._name_deadline):
-                with contextlib.suppress(ValueError):
-                    self._give_name(normalise_name(h.text))
-            return
-        if intent.name == "name":
-            if intent.argument:
-                try:
-                    self._give_name(normalise_name(intent.argument))
-                except ValueError as err:
-                    self.emitter.event("error", reason=f"bad name: {err}")
-            return
-        if intent.name in ("yes", "no"):
-            if self.state == "listen" and intent.name == "no":
-                self.trigger("cancel")
-            elif self.state == "listen":
-                self.say("teach_intro")
-            return
-        if intent.name == "show":
-            self._requested = intent.argument
-            if self.state in ("idle", "imitate") and not self.requested_known():
-                self.say("show_unknown", movement=_display(intent.argument or ""))
+        if intent is None:  # no command: perhaps a bare name, when one was asked for
+            try:
+                name = normalise_name(h.text)
+            except ValueError:
                 return
-        if intent.name in INTENT_TRIGGERS and not self.trigger(intent.name):
-            log.info("%r ignored in state %s", intent.name, self.state)
-
-    def _give_name(self, name: str) -> None:
-        if self.state in ("listen", "record_demo", "learn", "kinesthetic"):
-            self._pending_name = name
-            self.say("named", movement=_display(name))
-            self.emitter.event("named", movement=name)
+            self._fire("bare_name", name=name)
             return
-        if self._name_target and self.clock() < self._name_deadline:
-            old = self._name_target
-            new = self.library.rename(old, name)
-            self._name_target = new
-            if self._to_play == old:  # playing it now: its reproduction gets the new name
-                self._to_play = new
-            self._asked_name = False
-            self.say("named", movement=_display(new))
-            self.emitter.event("named", movement=new, previous=old)
+        data: dict[str, Any] = {}
+        if intent.name == "name":
+            try:
+                data["name"] = normalise_name(intent.argument or "")
+            except ValueError as err:
+                self.emitter.event("error", reason=f"bad name: {err}")
+                log.info("naomi: %s", err)
+                self.say("bad_name")
+                return
+        elif intent.name == "show":
+            text = intent.argument or ""
+            try:
+                data["movement"] = normalise_name(text)
+            except ValueError:
+                data["movement"] = text
+            data["spoken"] = text
+        if not self._fire(intent.name, **data):
+            self._ignored(intent.name)
+
+    def _ignored(self, intent: str) -> None:
+        """A command no transition took: say the table's hint and report it."""
+        state = self.state
+        needs_robot = intent in ROBOT_INTENTS and not self.robot_ready
+        line = ROBOT_HINT if needs_robot and state != "stopped" else hint(intent, state)
+        log.info("naomi: %r does nothing in state %s%s", intent, state,
+                 f" (hint {line!r})" if line else "")
+        self.emitter.event("ignored", intent=intent, state=state)
+        if line:
+            candidate = self._answer.result.candidate if self._answer else None
+            self.say(line, movement=_display(candidate or ""))
 
     def _on_work_done(self, w: WorkDone) -> None:
+        if w.kind == "adapt":
+            if w.error is not None:
+                log.warning("adapting recognition to %r failed: %s", w.context, w.error)
+                self.emitter.event("error", reason=f"adapting to {w.context!r} failed: "
+                                   f"{w.error}")
+            return
         if w.kind == "classify":
-            if w.token != self._work_token or self.state != "classify":
+            if w.token != self._work_token:
                 return  # cancelled or timed out meanwhile
             if w.error is not None:
                 raise RuntimeError(f"classification failed: {w.error}") from w.error
-            self._classified(w.result, w.context)
+            frames, times = w.context
+            self._answer = _Answer(w.result, frames, times)
+            self._fire(self._answer.result.decision or "unknown")
             return
         if w.error is not None:
             if w.token == self._work_token:
                 self.emitter.event("error", reason=f"learning failed: {w.error}")
-                if self.state == "learn":
-                    self.trigger("learn_failed")
+                self._fire("learn_failed")
             return
         # The store has committed: announce it whatever state we are in now.
         name = str(w.result)
-        demos = len(w.context or ())
-        self.emitter.event("learned", movement=name, demos=demos)
+        self.emitter.event("learned", movement=name, demos=len(w.context or ()))
         if w.token != self._work_token:
             return  # left ``learn`` meanwhile (stopped, cancelled): stored, not played
-        self.demos = []
-        if self._pending_name and self._pending_name != name:  # named while learning
-            old, name = name, self.library.rename(name, self._pending_name)
-            self.emitter.event("named", movement=name, previous=old)
-            self._asked_name = False
-        self._pending_name = None
-        self._name_target = name
-        self._name_deadline = self.clock() + self.options.wait(self.options.timeouts["name"])
-        if self.state == "learn":
-            self._to_play = name
-            self._play_line = ("learned", {"movement": _display(name)})
-            self.trigger("learned")
+        self._learned = name
+        self._fire("learned")
 
     # ------------------------------------------------------------------ timers
 
@@ -436,20 +511,36 @@ class Interaction:
         ):
             self.user_present = False
             self.emitter.event("user_lost")
-            self.trigger("user_lost")
+            self._fire("user_lost")
         while self._timers and self._timers[0].deadline <= now:
             timer = heapq.heappop(self._timers)
             if timer.entry != self._entry:
                 continue  # armed in an earlier visit of a state
-            if timer.name == "window":
-                self.trigger("window_done")
-            else:
+            trigger = _TIMER_TRIGGERS[timer.name]
+            if trigger == "timeout":
                 self.emitter.event("timeout", state=self.state)
-                self.trigger("timeout")
+            self._fire(trigger)
+
+    def _submit(self, kind: str, work: Callable[[], Any], context: Any = None) -> None:
+        """Run ``work`` in the background; its result comes back as :class:`WorkDone`."""
+        self._work_token += 1
+        token = self._work_token
+        self._job = self.background.submit(
+            work, lambda result, error: self.post(WorkDone(token, kind, result, error, context))
+        )
+
+    def _drop_work(self) -> None:
+        """Forget the work asked for in the state being left: a job not started yet
+        never runs, a late result is dropped."""
+        self._work_token += 1
+        if self._job is not None:
+            self._job.cancel()
+            self._job = None
 
     # ------------------------------------------------------------------ machine hooks
 
     def _before_state_change(self, event: EventData) -> None:
+        self._taken = True  # every transition that passed its conditions comes here
         if event.transition is not None and event.transition.dest is not None:
             self._entry += 1  # timers armed from now on belong to the new visit
 
@@ -460,7 +551,7 @@ class Interaction:
             self.state, event.transition.source, event.event.name if event.event else "?"
         )
         timeout = self.options.timeouts.get(self.state)
-        if timeout is not None and self.state not in ("record", "reproduce"):
+        if timeout is not None and self.state in TIMED:
             self._arm("timeout", timeout)
 
     def _on_exception(self, event: EventData) -> None:
@@ -473,35 +564,98 @@ class Interaction:
     def calibration_required(self, event: EventData | None = None) -> bool:
         return self.options.require_calibration
 
-    def requested_known(self, event: EventData | None = None) -> bool:
-        return bool(self._requested) and self._requested in self.library.names()
+    def calibration_pose_held(self, event: EventData) -> bool:
+        """The detector (fed every frame while it is asked) sees the calibration pose."""
+        if self._detector is None:
+            return False
+        return self._detector(frame_to_array(event.kwargs["joints"]), event.kwargs["arrival"])
+
+    def requested_known(self, event: EventData) -> bool:
+        name = event.kwargs.get("movement")
+        return bool(name) and name in self.library.names()
 
     def has_demos(self, event: EventData | None = None) -> bool:
         return len(self.demos) > 0
 
-    def has_demos_with_current(self, event: EventData | None = None) -> bool:
-        return len(self.demos) + int(self._current_demo_ok()) > 0
+    def has_demos_with_window(self, event: EventData | None = None) -> bool:
+        return len(self.demos) + int(self._window_demo_ok()) > 0
 
-    def demos_complete_with_current(self, event: EventData | None = None) -> bool:
-        return len(self.demos) + int(self._current_demo_ok()) >= self.options.demos_to_learn
+    def demos_complete_with_window(self, event: EventData | None = None) -> bool:
+        return len(self.demos) + int(self._window_demo_ok()) >= self.options.demos_to_learn
 
-    def _current_demo_ok(self) -> bool:
-        if self.state == "kinesthetic":
-            if not self._touch_recording or len(self._touch_t) < 2:
-                return False
-            return self._touch_t[-1] - self._touch_t[0] >= self.options.min_demo_seconds
-        if self.state == "record_demo":
-            if len(self._window_t) < 2:
-                return False
-            return self._window_t[-1] - self._window_t[0] >= self.options.min_demo_seconds
+    def has_demos_with_touch(self, event: EventData | None = None) -> bool:
+        return len(self.demos) + int(self._touch_demo_ok()) > 0
+
+    def demos_complete_with_touch(self, event: EventData | None = None) -> bool:
+        return len(self.demos) + int(self._touch_demo_ok()) >= self.options.demos_to_learn
+
+    def window_demo_agrees(self, event: EventData | None = None) -> bool:
+        """The demonstration being recorded shows the lesson's movement (or there is
+        nothing to compare it with); see :meth:`_agrees`."""
+        if not self._window_demo_ok():
+            return True
+        return self._agrees(np.stack(self._window), None)
+
+    def touch_demo_agrees(self, event: EventData | None = None) -> bool:
+        if not self._touch_demo_ok():
+            return True
+        return self._agrees(np.asarray(self._touch, dtype=np.float64), KINESTHETIC_JOINTS)
+
+    def _agrees(self, candidate: np.ndarray[Any, Any], columns: Sequence[str] | None) -> bool:
+        """Compare the new demonstration with the kept ones and the last one left out
+        (:mod:`models.agreement`). Of two that disagree the newer is left out but kept
+        aside: if the next one agrees with it, the kept one was the odd one. Sets
+        ``_odd``: None (they agree), -1 (the new one is odd) or the index of the kept
+        demonstration that is odd."""
+        self._odd = None
+        if not self.options.check_agreement or not self.demos:
+            return True
+        values = [d.values for d in self.demos]
+        if self._aside is not None:
+            values.append(self._aside.values)
+        values.append(candidate)
+        try:
+            odd = agreement.outlier(values, columns=columns)
+        except ValueError as err:  # e.g. shoulders never seen: let learning judge it
+            log.info("demonstrations not compared: %s", err)
+            return True
+        if odd is None or (self._aside is not None and odd == len(self.demos)):
+            return True  # (the one left out before is then forgotten)
+        self._odd = -1 if odd == len(values) - 1 else odd
         return False
+
+    def has_name(self, event: EventData | None = None) -> bool:
+        return self._learn_named or self._pending_name is not None
+
+    def learning_done(self, event: EventData | None = None) -> bool:
+        return self._learned is not None
+
+    def name_asked(self, event: EventData | None = None) -> bool:
+        return self._asked_name
+
+    def naming_open(self, event: EventData | None = None) -> bool:
+        return self._name_target is not None and self.clock() < self._name_deadline
+
+    def motion_ok(self, event: EventData) -> bool:
+        return bool(event.kwargs.get("ok", True))
+
+    def _window_demo_ok(self) -> bool:
+        return (
+            len(self._window_t) >= 2
+            and self._window_t[-1] - self._window_t[0] >= self.options.min_demo_seconds
+        )
+
+    def _touch_demo_ok(self) -> bool:
+        return (
+            self._touch_recording
+            and len(self._touch_t) >= 2
+            and self._touch_t[-1] - self._touch_t[0] >= self.options.min_demo_seconds
+        )
 
     # state actions ---------------------------------------------------------
 
     def on_enter_idle(self, event: EventData) -> None:
         self._retargeter.reset()
-        if event.transition and event.transition.source != "stopped":
-            self.robot.safe_posture()
 
     def on_enter_imitate(self, event: EventData) -> None:
         self._retargeter.reset()
@@ -514,35 +668,12 @@ class Interaction:
     def on_enter_classify(self, event: EventData) -> None:
         frames, times = self._take_window()
         if frames is None:
-            self.trigger("nothing_seen")
+            self._fire("nothing_seen")
             return
         self._submit("classify", lambda: self.library.classify(frames, times), (frames, times))
 
-    def _classified(self, result: Classification, window: tuple[Any, Any]) -> None:
-        frames, times = window
-        if result.movement is not None:
-            self.emitter.event(
-                "recognized", movement=result.movement, confidence=round(result.confidence, 4)
-            )
-            self._to_play = result.movement
-            self._play_line = ("recognized", {"movement": _display(result.movement)})
-            self.demos = []
-            self.trigger("known")
-        else:
-            self.emitter.event("unknown", best=result.best, confidence=round(result.confidence, 4))
-            self.demos = []
-            self._pending_name = None
-            if self.options.query_window_as_demo:
-                self.demos.append(Demo("body", times, frames))
-            self.trigger("unknown")
-
-    def _submit(self, kind: str, work: Callable[[], Any], context: Any = None) -> None:
-        """Run ``work`` in the background; its result comes back as :class:`WorkDone`."""
-        self._work_token += 1
-        token = self._work_token
-        self.background.submit(
-            work, lambda result, error: self.post(WorkDone(token, kind, result, error, context))
-        )
+    def on_exit_classify(self, event: EventData) -> None:
+        self._drop_work()  # a late classification is dropped
 
     def _take_window(self) -> tuple[np.ndarray[Any, Any] | None, np.ndarray[Any, Any]]:
         frames, times = self._window, self._window_t
@@ -554,14 +685,12 @@ class Interaction:
 
     def on_enter_reproduce(self, event: EventData) -> None:
         name = self._to_play
-        if event.event and event.event.name == "show":
-            name = self._to_play = self._requested
-            self._play_line = ("show", {"movement": _display(name or "")})
         motion = self.library.motion(name) if name else None
         if motion is None:
             self.emitter.event("error", reason=f"no motion for movement {name!r}")
             self.say("show_unknown", movement=_display(name or ""))
-            self.trigger("motion_done")
+            self._play_line = None
+            self._fire("motion_done")
             return
         if self._play_line:
             self.say(self._play_line[0], **self._play_line[1])
@@ -580,42 +709,163 @@ class Interaction:
             self._motion_id = None
         self._retargeter.reset()
 
-    def on_enter_listen(self, event: EventData) -> None:
-        if event.event and event.event.name == "teach":
-            self.demos = []
-            self._pending_name = None
-
     def on_enter_record_demo(self, event: EventData) -> None:
         self._window_t, self._window = [], []
         self.say("demo_start")
 
     def on_exit_record_demo(self, event: EventData) -> None:
-        trigger = event.event.name if event.event else ""
-        frames, times = self._take_window_demo()
-        self._last_demo_ok = False
-        if trigger in ("stop", "done"):
-            if frames is None:
-                self.say("demo_too_short")
-                return
-            self.demos.append(Demo("body", times, frames))
-            self._last_demo_ok = True
-            self.emitter.event("demo_recorded", n=len(self.demos))
-
-    def _take_window_demo(self) -> tuple[np.ndarray[Any, Any] | None, np.ndarray[Any, Any]]:
-        ok = (
-            len(self._window_t) >= 2
-            and self._window_t[-1] - self._window_t[0] >= self.options.min_demo_seconds
-        )
-        frames, times = self._take_window()
-        return (frames, times) if ok else (None, times)
+        self._window_t, self._window = [], []  # kept by keep_window_demo if it counts
 
     def on_enter_kinesthetic(self, event: EventData) -> None:
-        if event.transition and event.transition.source != "listen":
-            self.demos = []
-            self._pending_name = None
         self.robot.set_arm_stiffness(0.0)
         self.say("kinesthetic_start")
         self.begin_touch_demo()
+
+    def on_exit_kinesthetic(self, event: EventData) -> None:
+        self._touch_recording = False
+        self.robot.set_arm_stiffness(1.0)
+
+    def on_enter_learn(self, event: EventData) -> None:
+        demos = list(self.demos)
+        name = self._pending_name
+        self._pending_name = None
+        self._learn_named = name is not None
+        self._learned = None
+        self.say("learning")
+        self._asked_name = name is None
+        if name is None:
+            self.say("ask_name")
+        self._submit("learn", lambda: self.library.learn(demos, name), demos)
+
+    def on_exit_learn(self, event: EventData) -> None:
+        # a result still to come is announced (``learned``), never played
+        self._drop_work()
+
+    def on_enter_stopped(self, event: EventData) -> None:
+        self.robot.stop_motion()
+        self._touch_recording = False
+        self._window, self._window_t = [], []
+
+    def on_exit_stopped(self, event: EventData) -> None:
+        self.robot.set_arm_stiffness(1.0)
+        self.emitter.event("resumed")
+        self._retargeter.reset()
+
+    # transition callbacks: answers -------------------------------------------
+
+    def play_recognized(self, event: EventData) -> None:
+        assert self._answer is not None
+        result = self._answer.result
+        self.emitter.event(
+            "recognized", movement=result.movement, confidence=round(result.confidence, 4)
+        )
+        self.demos = []
+        self._play(result.movement or "", "recognized")
+
+    def ask_confirmation(self, event: EventData) -> None:
+        assert self._answer is not None
+        result = self._answer.result
+        candidate = result.candidate or ""
+        self.emitter.event("confirm", movement=candidate, confidence=round(result.confidence, 4))
+        self.say("confirm", movement=_display(candidate))
+
+    def play_confirmed(self, event: EventData) -> None:
+        """"Yes, it is": recognised; the window adapts recognition to this person."""
+        assert self._answer is not None
+        answer = self._answer
+        name = answer.result.candidate or ""
+        self.emitter.event(
+            "recognized", movement=name, confidence=round(answer.result.confidence, 4),
+            confirmed=True,
+        )
+        self.demos = []
+        self.background.submit(
+            lambda: self.library.adapt(name, answer.frames, answer.times),
+            lambda result, error: self.post(WorkDone(0, "adapt", result, error, name)),
+        )
+        self._play(name, "confirmed")
+
+    def begin_lesson_from_query(self, event: EventData) -> None:
+        """The answer is "I don't know it" (or "no, it is not"): a new lesson begins,
+        with the query window as its first demonstration if so configured."""
+        assert self._answer is not None
+        answer = self._answer
+        self.emitter.event(
+            "unknown", best=answer.result.candidate,
+            confidence=round(answer.result.confidence, 4),
+        )
+        self.forget_lesson()
+        if self.options.query_window_as_demo:
+            self.demos.append(Demo("body", answer.times, answer.frames))
+
+    def play_requested(self, event: EventData) -> None:
+        """ "show me <name>"."""
+        self._play(str(event.kwargs["movement"]), "show")
+
+    def _play(self, name: str, line: str) -> None:
+        self._to_play = name
+        self._play_line = (line, {"movement": _display(name)})
+
+    def report_reproduced(self, event: EventData) -> None:
+        movement = event.kwargs.get("movement")
+        if movement:
+            self.emitter.event("reproduced", movement=movement, ok=bool(event.kwargs["ok"]))
+
+    def say_motion_failed(self, event: EventData) -> None:
+        reason = event.kwargs.get("reason") or "no reason given"
+        log.warning("naomi: the robot could not play %r: %s", self._to_play, reason)
+        self.say("motion_failed", movement=_display(self._to_play or ""))
+
+    # transition callbacks: lessons -------------------------------------------
+
+    def forget_lesson(self, event: EventData | None = None) -> None:
+        self.forget_demos()
+        self._pending_name = None
+
+    def forget_demos(self, event: EventData | None = None) -> None:
+        self.demos = []
+        self._aside = None
+
+    def keep_window_demo(self, event: EventData | None = None) -> None:
+        ok = self._window_demo_ok()
+        frames, times = self._take_window()
+        self._last_demo_ok = False
+        if not ok or frames is None:
+            self.say("demo_too_short")
+            return
+        self.demos.append(Demo("body", times, frames))
+        self._aside = None
+        self._last_demo_ok = True
+        self.emitter.event("demo_recorded", n=len(self.demos))
+
+    def drop_disagreeing_demo(self, event: EventData | None = None) -> None:
+        """Leave out the odd demonstration :meth:`_agrees` found: the new one (kept
+        aside), or a kept one (then the one left out before and the new one stay)."""
+        new = self._new_demo()
+        if self._odd is None or self._odd < 0:
+            self._aside = new
+            self._odd_number = len(self.demos) + 1
+        else:
+            self.demos.pop(self._odd)
+            self._odd_number = self._odd + 1
+            if self._aside is not None:
+                self.demos.append(self._aside)
+            if new is not None:
+                self.demos.append(new)
+            self._aside = None
+        self.emitter.event("demo_rejected", n=self._odd_number)
+
+    def _new_demo(self) -> Demo | None:
+        """The demonstration being recorded (taken out of its buffer), if it counts."""
+        if self._touch_recording:
+            ok = self._touch_demo_ok()
+            t = np.asarray(self._touch_t)
+            demo = Demo("joint", t - t[0], np.asarray(self._touch), tuple(KINESTHETIC_JOINTS))
+            self._touch_t, self._touch, self._touch_recording = [], [], False
+            return demo if ok else None
+        ok = self._window_demo_ok()
+        frames, times = self._take_window()
+        return Demo("body", times, frames) if ok and frames is not None else None
 
     def begin_touch_demo(self, event: EventData | None = None) -> None:
         self._touch_t, self._touch = [], []
@@ -628,54 +878,90 @@ class Interaction:
         elif event is not None:
             self.say("demo_too_short")
 
+    def keep_touch_demo(self, event: EventData | None = None) -> None:
+        self._finish_touch_demo()
+
     def _finish_touch_demo(self) -> bool:
-        ok = self._current_demo_ok() if self.state == "kinesthetic" else False
+        ok = self._touch_demo_ok()
         if ok:
             t = np.asarray(self._touch_t)
             self.demos.append(
                 Demo("joint", t - t[0], np.asarray(self._touch), tuple(KINESTHETIC_JOINTS))
             )
+            self._aside = None
             self.emitter.event("demo_recorded", n=len(self.demos))
         self._touch_t, self._touch = [], []
         self._touch_recording = False
         return ok
 
-    def on_exit_kinesthetic(self, event: EventData) -> None:
-        trigger = event.event.name if event.event else ""
-        if trigger in ("stop", "done") and self._touch_recording:
-            self._finish_touch_demo()
-        self._touch_recording = False
-        self.robot.set_arm_stiffness(1.0)
+    # transition callbacks: names ---------------------------------------------
 
-    def on_enter_learn(self, event: EventData) -> None:
-        demos = list(self.demos)
-        name = self._pending_name
+    def keep_name(self, event: EventData) -> None:
+        """A name for the movement being taught (applied when it is learned)."""
+        name = str(event.kwargs["name"])
+        self._pending_name = name
+        self.say("named", movement=_display(name))
+        self.emitter.event("named", movement=name)
+
+    def await_name(self, event: EventData) -> None:
+        """Learned before the name came: wait for it (the ``name`` timeout), not for
+        learning any more."""
+        self._entry += 1  # the learn timeout no longer applies
+        self._arm("name", self.options.timeouts["name"])
+
+    def play_learned(self, event: EventData | None = None) -> None:
+        """Announce the movement just learned, under the name it was given (renaming
+        the stored one if the name came while learning), and reproduce it."""
+        name = self._learned or ""
+        if self._pending_name and self._pending_name != name:
+            old, name = name, self.library.rename(name, self._pending_name)
+            self.emitter.event("named", movement=name, previous=old)
+        if self._pending_name or self._learn_named:
+            self._asked_name = False  # answered; else a bare name may still rename it
         self._pending_name = None
-        self.say("learning")
-        self._asked_name = name is None
-        if name is None:
-            self.say("ask_name")
-        self._submit("learn", lambda: self.library.learn(demos, name), demos)
+        self.demos = []
+        self._name_target = name
+        self._name_deadline = self.clock() + self.options.wait(self.options.timeouts["name"])
+        self._play(name, "learned")
 
-    def on_exit_learn(self, event: EventData) -> None:
-        if event.event and event.event.name != "learned":
-            self._work_token += 1  # a late result is still announced, never played
+    def rename_learned(self, event: EventData) -> None:
+        """A name shortly after learning: rename the movement just learned."""
+        old = self._name_target or ""
+        new = self.library.rename(old, str(event.kwargs["name"]))
+        self._name_target = new
+        if self._to_play == old:  # playing it now: its reproduction gets the new name
+            self._to_play = new
+        self._asked_name = False
+        self.say("named", movement=_display(new))
+        self.emitter.event("named", movement=new, previous=old)
 
-    def on_exit_classify(self, event: EventData) -> None:
-        self._work_token += 1  # a late classification is dropped
+    # transition callbacks: the robot and safety ------------------------------
 
-    def on_enter_stopped(self, event: EventData) -> None:
-        self.robot.stop_motion()
-        self._touch_recording = False
-        self._window, self._window_t = [], []
-        if event.event and event.event.name == "freeze":
-            self.emitter.event("estop")
-            self.say("estop")
+    def go_safe_posture(self, event: EventData | None = None) -> None:
+        self.robot.safe_posture()
 
-    def on_exit_stopped(self, event: EventData) -> None:
-        self.robot.set_arm_stiffness(1.0)
-        self.emitter.event("resumed")
-        self._retargeter.reset()
+    def report_estop(self, event: EventData) -> None:
+        self.emitter.event("estop")
+        self.say("estop")
+
+    def say_robot_missing(self, event: EventData | None = None) -> None:
+        if not self._robot_announced_lost:
+            self._robot_announced_lost = True
+            self.say("robot_missing")
+
+    def say_robot_lost(self, event: EventData | None = None) -> None:
+        if not self._robot_announced_lost:
+            self._robot_announced_lost = True
+            self.say("robot_lost")
+
+    def say_robot_back(self, event: EventData) -> None:
+        """Back after a loss that was announced: say so; the first connection with a
+        user in view greets them."""
+        if self._robot_announced_lost:
+            self._robot_announced_lost = False
+            self.say("robot_back")
+        elif event.transition is not None and event.transition.dest == "imitate":
+            self.say("greet")
 
     # lines -------------------------------------------------------------------
 
@@ -691,6 +977,9 @@ class Interaction:
     def say_unknown(self, event: EventData) -> None:
         self.say("unknown")
 
+    def say_confirm_no(self, event: EventData) -> None:
+        self.say("confirm_no")
+
     def say_nothing_seen(self, event: EventData) -> None:
         self.say("nothing_seen")
 
@@ -700,6 +989,12 @@ class Interaction:
     def say_demo_stop(self, event: EventData) -> None:
         if self._last_demo_ok:
             self.say("demo_stop", n=len(self.demos))
+
+    def say_demo_disagrees(self, event: EventData) -> None:
+        self.say("demo_disagrees", n=self._odd_number)
+
+    def say_show_unknown(self, event: EventData) -> None:
+        self.say("show_unknown", movement=_display(str(event.kwargs.get("spoken") or "")))
 
     def say_cancelled(self, event: EventData) -> None:
         self.demos = []
@@ -719,4 +1014,4 @@ class Interaction:
 
 def _display(name: str) -> str:
     """How a movement name is spoken: ``big_wave`` → ``big wave``."""
-    return name.replace("_", " ")
+    return display_name(name)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import socket
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -51,3 +52,32 @@ def default_library(
     cache = getattr(request.config, "cache", None)  # None with -p no:cacheprovider
     persistent = cache.mkdir("naomi-default-library") if cache is not None else None
     return library_template(tmp_path_factory.getbasetemp(), persistent)
+
+
+@pytest.fixture(autouse=True)
+def _transitions_are_in_the_table() -> Iterator[None]:
+    """Every state change a test saw (FSM rigs, scenario clients) is a transition of
+    the table (tests/transitions_seen.py)."""
+    from tests import transitions_seen
+
+    transitions_seen.new_changes()  # what came before this test was checked already
+    yield
+    missing = transitions_seen.not_in_table(transitions_seen.new_changes())
+    if missing:
+        pytest.fail(f"state changes not in fsm.table.TRANSITIONS (previous, trigger, state): "
+                    f"{missing}", pytrace=False)
+
+
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    from tests import transitions_seen
+
+    if not transitions_seen.SEEN:
+        return
+    from fsm.table import expanded
+
+    table = {(t["source"], t["trigger"], t["dest"]) for t in expanded() if t["dest"]}
+    taken = transitions_seen.SEEN & table
+    terminalreporter.write_line(
+        f"fsm: the tests took {len(taken)} of the table's {len(table)} state-changing "
+        f"transitions (source, trigger, destination)"
+    )

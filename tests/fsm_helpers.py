@@ -16,9 +16,10 @@ from fsm.fakes import (
     RecordingSpeech,
     ScriptedLibrary,
 )
+from fsm.interfaces import Classification, Decision, Options
 from fsm.machine import Frame, Heard, Interaction, RobotAngles
-from fsm.ports import Classification, Options
 from models.nao import KINESTHETIC_JOINTS
+from tests import transitions_seen
 
 
 class ManualClock:
@@ -102,6 +103,10 @@ class Rig:
 
 
 def rig(**options: Any) -> Rig:
+    """The machine on its fakes with ``options``. The agreement check of
+    demonstrations is off unless asked for (``check_agreement=True``): this user waves
+    one hand in a pure sine, and the check has its own tests with synthetic people."""
+    options.setdefault("check_agreement", False)
     clock = ManualClock()
     robot = RecordingRobot()
     speech = RecordingSpeech()
@@ -117,11 +122,19 @@ def rig(**options: Any) -> Rig:
         background=InlineBackground(),
         clock=clock,
     )
+    transitions_seen.register(emitter, lambda e: [(p, t, s) for s, p, t in e.states])
     return Rig(machine, robot, speech, emitter, library, clock)
 
 
-def answer(movement: str | None, best: str | None = None, confidence: float = 0.9) -> Any:
+def answer(
+    movement: str | None,
+    best: str | None = None,
+    confidence: float = 0.9,
+    decision: Decision | None = None,
+) -> Any:
+    """A scripted classification (``decision`` defaults from ``movement``)."""
+
     def decide(frames: np.ndarray[Any, Any]) -> Classification:
-        return Classification(movement, best or movement, confidence)
+        return Classification(movement, best or movement, confidence, decision)
 
     return decide

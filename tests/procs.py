@@ -45,6 +45,8 @@ def write_config(tmp: Path, port: int | None = None, **sections: Any) -> Path:
             data[key] = {**data[key], **value}
         else:
             data[key] = value
+    if data["robot"].get("adapter") == "none":  # no robot to wait for, unless asked
+        data["fsm"] = {"require_robot": False, **data.get("fsm", {})}
     path = tmp / f"config-{port}.yaml"
     path.write_text(yaml.safe_dump(data), encoding="utf-8")
     return path

@@ -35,6 +35,7 @@ from typing import Any, Literal, Protocol
 
 import zenoh
 
+from tests import transitions_seen
 from tests.conftest import REPO
 from tests.procs import Proc, env
 
@@ -154,6 +155,10 @@ class WireClient:
             self._sub("errors", self.errors),
         ]
         self._publishers: dict[str, zenoh.Publisher] = {}
+        transitions_seen.register(self, lambda c: [
+            (str(x.get("previous")), str(x.get("trigger")), str(x.get("state")))
+            for x in c.states.since(0) if "state" in x
+        ])
 
     def _sub(self, suffix: str, feed: Feed, light: bool = False) -> zenoh.Subscriber[None]:
         def handler(sample: zenoh.Sample) -> None:

@@ -67,7 +67,7 @@ LOADED_SLACK = 4.0
 #: The machine's own threshold for "the user is gone" in these tests: the default is
 #: 3 s, which alone would use up the 3 s budget; 2 s leaves 1 s for the rest.
 USER_LOST_S = 2.0
-#: The robot's speed of a safe-posture command (app.ports.BusRobot.safe_posture).
+#: The robot's speed of a safe-posture command (app.machine_outputs.BusRobot.safe_posture).
 SAFE_POSTURE_SPEED = 0.1
 #: Joint range (rad) that means the robot's arms clearly moved.
 MOVED = 0.3
@@ -326,7 +326,9 @@ def learn_and_kill_rounds(tmp_path: Path, rounds: int, rng: random.Random) -> di
             tmp_path, port,
             store={"path": str(store_path)},
             skeleton={"adapter": "synthetic", "behaviour": "free", "seed": r},
+            # the free-moving user's demonstrations are unrelated: not compared
             fsm={"time_scale": SCALE, "demos_to_learn": DEMOS, "user_lost_seconds": 20.0,
+                 "check_agreement": False,
                  "timeouts": {"listen": 240.0, "record_demo": 240.0, "learn": 400.0}},
         )
         proc = Proc(["run", "--config", str(cfg)])
@@ -433,32 +435,23 @@ def test_daemon_restarts_on_learned_movements_of_one_demo(tmp_path: Path) -> Non
 # --------------------------------------------------------------------------- a, in the machine
 
 
-class _HeldBackground:
-    """Background work that finishes only when the test says so (a slow classifier)."""
-
-    def __init__(self) -> None:
-        self.pending: list[tuple[Any, Any]] = []
-
-    def submit(self, work: Any, done: Any) -> None:
-        self.pending.append((work, done))
-
-    def finish_all(self) -> None:
-        for work, done in self.pending:
-            done(work(), None)
-        self.pending.clear()
-
-
 def test_user_lost_while_classifying_still_ends_in_a_safe_state() -> None:
     """The skeleton source dies just before the record window ends and the classifier
     is slower than the rest of user_lost_seconds (a loaded machine): the window is
     classified "unknown" after the user is already known to be gone."""
-    from fsm.fakes import RecordingEmitter, RecordingRobot, RecordingSpeech, ScriptedLibrary
+    from fsm.fakes import (
+        HeldBackground,
+        RecordingEmitter,
+        RecordingRobot,
+        RecordingSpeech,
+        ScriptedLibrary,
+    )
+    from fsm.interfaces import Options
     from fsm.machine import Interaction
-    from fsm.ports import Options
     from tests.fsm_helpers import ManualClock, Rig
 
     clock = ManualClock()
-    background = _HeldBackground()
+    background = HeldBackground()
     robot, speech, emitter = RecordingRobot(), RecordingSpeech(), RecordingEmitter()
     library = ScriptedLibrary()
     machine = Interaction(
@@ -475,7 +468,7 @@ def test_user_lost_while_classifying_still_ends_in_a_safe_state() -> None:
     assert r.state == "classify" and background.pending
     r.wait(1.5)  # the lost user is noticed while classifying
     assert "user_lost" in r.emitter.kinds()
-    background.finish_all()  # "unknown"
+    background.run_all()  # "unknown"
     machine.drain()
     r.wait(3.0)
     assert r.state == "idle", r.emitter.path()

@@ -8,7 +8,8 @@ from typing import Any
 import pytest
 
 from adapters.messages import STATES
-from fsm.fakes import simple_motion
+from fsm.commands import display_name
+from fsm.fakes import HeldBackground, simple_motion
 from fsm.machine import Latched, MotionFinished
 from fsm.table import TRANSITIONS, WAITING, mermaid, triggers
 from tests.fsm_helpers import Rig, answer, rig
@@ -164,12 +165,17 @@ def test_unknown_movement_asks_to_be_taught_then_learns_three_demos() -> None:
         if n < 3:
             assert r.state == "listen"
             assert ("demo_stop", {"n": n}) in r.speech.lines
-    assert r.state == "reproduce"  # learn ran inline, then the new movement plays
+    # learning ran inline and is stored; the robot waits for the name it asked for
+    assert r.state == "learn"
+    assert "ask_name" in r.speech.ids() and "learned" not in r.speech.ids()
     assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_recorded"] == [1, 2, 3]
     learned = next(e for e in r.emitter.events if e["kind"] == "learned")
     assert learned["demos"] == 3
     name, demos = r.library.learned[0]
     assert name == learned["movement"] and len(demos) == 3
+    r.hear("call it hop")
+    assert r.state == "reproduce"  # announced under its name, then it plays
+    assert ("learned", {"movement": "hop"}) in r.speech.lines
     assert all(d.space == "body" and d.values.shape[1:] == (15, 3) for d in demos)
     assert "learn" in r.emitter.path()
     finish_motion(r)
@@ -204,11 +210,36 @@ def test_name_after_learning_renames_within_the_window_only() -> None:
     assert "skip" not in r.library.known
 
 
+def test_learning_waits_for_the_name_before_announcing_it() -> None:
+    """The lesson is learned before the name came: nothing is announced until the
+    name (then under that name), or until the name timeout (then the default name)."""
+    r = rig(demos_to_learn=1, timeouts={"name": 8.0, "learn": 30.0, "reproduce": 60.0})
+    teach_one_demonstration(r)
+    assert r.state == "learn" and r.library.learned  # stored (``learned`` event) …
+    assert "learned" in r.emitter.kinds()
+    assert "learned" not in r.speech.ids() and r.robot.playing is None  # … not announced
+    r.wait(7.9)
+    assert r.state == "learn"
+    r.hear("call it hop")
+    assert r.state == "reproduce"
+    assert ("learned", {"movement": "hop"}) in r.speech.lines
+    assert r.emitter.states[-1] == ("reproduce", "learn", "name")
+
+    r2 = rig(demos_to_learn=1)
+    teach_one_demonstration(r2)
+    default = r2.library.learned[0][0]
+    r2.wait(8.1)  # nobody names it: the default name
+    assert r2.state == "reproduce"
+    assert ("learned", {"movement": display_name(default)}) in r2.speech.lines
+    assert r2.emitter.states[-1][2] == "name_timeout"
+
+
 def test_name_given_while_the_new_movement_plays_names_its_reproduction() -> None:
-    """Learning finished before the name came: the movement plays under its default
+    """The name came only after the name timeout: the movement plays under its default
     name, is renamed meanwhile, and its reproduction is reported under the new name."""
     r = rig(demos_to_learn=1)
     teach_one_demonstration(r)
+    r.frames(8.1)  # the child stays in view
     assert r.state == "reproduce"
     default = r.library.learned[0][0]
     r.hear("call it hop")
@@ -240,6 +271,7 @@ def test_done_ends_teaching_early_and_short_demos_do_not_count() -> None:
     r.hear("start")
     r.frames(1.0)
     r.hear("done")
+    r.hear("call it skip")
     assert r.emitter.path()[-2:] == ["learn", "reproduce"]
     assert len(r.library.learned[0][1]) == 1
 
@@ -274,6 +306,7 @@ def test_kinesthetic_teaching_records_joint_states_at_10_hz() -> None:
     to_imitate(r)
     r.hear("learn by touch")
     assert r.state == "kinesthetic"
+    r.hear("call it lift")
     assert ("set_arm_stiffness", (0.0,)) in r.robot.calls
     r.robot_angles(2.0)  # 50 Hz states for 2 s
     r.hear("stop")
@@ -352,13 +385,6 @@ def test_cancel_during_reproduction_stops_the_motion() -> None:
     assert r.robot.methods()[-1] == "stop_motion"
 
 
-class NeverDone:
-    """A background that never finishes (learning hangs)."""
-
-    def submit(self, work: Any, done: Any) -> None:
-        pass
-
-
 def _enter(r: Rig, state: str) -> None:
     to_imitate(r)
     if state == "listen":
@@ -371,13 +397,18 @@ def _enter(r: Rig, state: str) -> None:
     elif state == "reproduce":
         r.hear("show me airplane")
     elif state == "learn":
-        r.machine.background = NeverDone()
+        r.machine.background = HeldBackground()
         r.hear("learn this movement")
         r.hear("start")
         r.frames(1.0)
         r.hear("done")
+    elif state == "confirm":
+        r.library.known["goodbye"] = simple_motion()
+        r.library.answer = answer(None, best="goodbye", decision="ask")
+        r.hear("do you know this movement")
+        r.frames(r.machine.options.record_seconds + 0.1)
     elif state == "classify":  # the classifier hangs
-        r.machine.background = NeverDone()
+        r.machine.background = HeldBackground()
         r.hear("do you know this movement")
         r.frames(r.machine.options.record_seconds + 0.1)
     assert r.state == state
@@ -533,24 +564,8 @@ def test_mermaid_is_generated_from_the_table() -> None:
         )
         // 2
     )
-    for t in TRANSITIONS:
-        assert t["trigger"] in text
+    for trigger in triggers():
+        assert trigger in text
     assert "stateDiagram-v2" in text
 
 
-def test_losing_the_robot_cancels_what_needs_it() -> None:
-    from fsm.machine import ComponentChanged
-
-    r = rig()
-    r.library.known["airplane"] = simple_motion(10.0)
-    to_imitate(r)
-    r.hear("show me airplane")
-    assert r.state == "reproduce"
-    r.machine.post(ComponentChanged("robot", False))
-    r.machine.drain()
-    assert r.state == "imitate"
-    assert {"kind": "adapter", "component": "robot", "alive": False} in r.emitter.events
-    r.machine.post(ComponentChanged("robot", True))
-    r.machine.drain()
-    assert r.state == "imitate"
-    assert r.emitter.events[-1] == {"kind": "adapter", "component": "robot", "alive": True}

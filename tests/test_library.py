@@ -19,7 +19,7 @@ from app.library import (
     torso_relative,
 )
 from app.store import Store
-from fsm.ports import Demo
+from fsm.interfaces import Demo
 from models.body import INDEX
 from models.human import Body, perform
 from models.nao import JOINTS

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import logging
+import os
+import sys
 
 from app.commands.common import config_from_args
 
@@ -16,17 +19,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
-    from app.daemon import Daemon
+    import threading
 
+    from app.daemon import Daemon, install_stop_handlers
+
+    stop = threading.Event()
+    install_stop_handlers(stop)  # before start-up: a stop while it trains is clean too
     daemon = Daemon(cfg)
     try:
-        daemon.setup()
-        print(
-            f"naomi: daemon ready (robot_id={cfg.robot_id}); "
-            "type commands if speech_in is console; Ctrl-C stops",
-            flush=True,
-        )
-        daemon.run()
+        if daemon.setup(stop):
+            print(
+                f"naomi: daemon ready (robot_id={cfg.robot_id}); "
+                "type commands if speech_in is console; Ctrl-C stops",
+                flush=True,
+            )
+            daemon.run(stop)
     finally:
         daemon.close()
+    if daemon.setup_running:
+        # stopped while the library was still being set up: everything else is shut
+        # down; its thread cannot be interrupted and must not hold the exit up
+        logging.shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
     return 0

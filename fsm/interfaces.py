@@ -1,20 +1,28 @@
-"""The small interfaces the interaction machine talks through.
+"""What the interaction machine needs from the rest of the system, and the values it
+exchanges with it.
 
-The machine never touches Zenoh, a robot SDK or a concrete adapter: the daemon hands it
-objects satisfying these Protocols (backed by the bus, the store and the models), and
-tests hand it the public fakes of :mod:`fsm.fakes`.
+The machine never touches Zenoh, a robot SDK or a concrete adapter. It is handed
+objects satisfying these Protocols: in the daemon, :mod:`app.machine_outputs` (robot
+commands, robot lines, state changes and events, all published as contract messages
+on the bus), :class:`app.library.MovementLibrary` (the store and the models) and
+:class:`fsm.worker.Worker` (slow work off the machine's thread); in tests, the public
+fakes of :mod:`fsm.fakes`. Nothing here is an adapter: adapters only see the bus.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, Protocol
+from typing import Any, Literal, Protocol, get_args
 
 import numpy as np
 from numpy.typing import NDArray
 
 Space = Literal["body", "joint"]
+#: What a classification answers: sure (``known``), plausible (``ask``: "Is it …?"),
+#: or not one of the known movements (``unknown``).
+Decision = Literal["known", "ask", "unknown"]
+DECISIONS: tuple[str, ...] = get_args(Decision)
 
 
 @dataclass(frozen=True)
@@ -34,12 +42,39 @@ class Demo:
 
 @dataclass(frozen=True)
 class Classification:
-    """``movement`` is None when the window is not a known movement ("I don't know");
-    ``best`` is the closest known one anyway; ``confidence`` ∈ [0, 1]."""
+    """The answer for one window.
+
+    ``movement``: the movement recognised (None when not sure of one); ``best``: the
+    closest known movement anyway; ``confidence`` ∈ [0, 1]; ``decision``: ``known``
+    (say it and reproduce it), ``ask`` (ask whether it is :attr:`candidate`) or
+    ``unknown`` (ask to be taught). Without ``decision``, it follows ``movement``
+    (``known`` when there is one, else ``unknown``), so two-way answers stay valid.
+    Raises ``ValueError`` for a decision that contradicts the names (``known`` without
+    ``movement``, ``ask`` without a candidate, ``unknown`` with ``movement``).
+    """
 
     movement: str | None
     best: str | None
     confidence: float
+    decision: Decision | None = None
+
+    def __post_init__(self) -> None:
+        decision = self.decision
+        if decision is None:
+            object.__setattr__(self, "decision", "known" if self.movement else "unknown")
+        elif decision not in DECISIONS:
+            raise ValueError(f"decision must be one of {list(DECISIONS)}, got {decision!r}")
+        elif decision == "known" and not self.movement:
+            raise ValueError("decision 'known' needs the movement recognised")
+        elif decision == "ask" and not (self.movement or self.best):
+            raise ValueError("decision 'ask' needs a movement to ask about (movement or best)")
+        elif decision == "unknown" and self.movement:
+            raise ValueError(f"decision 'unknown' contradicts movement {self.movement!r}")
+
+    @property
+    def candidate(self) -> str | None:
+        """The movement to say or ask about: ``movement``, else ``best``."""
+        return self.movement or self.best
 
 
 @dataclass(frozen=True)
@@ -76,6 +111,11 @@ class Library(Protocol):
     def motion(self, name: str) -> Motion | None:
         """The robot trajectory reproducing ``name`` (None if unknown)."""
 
+    def adapt(self, name: str, frames: NDArray[np.float64], times: NDArray[np.float64]) -> None:
+        """The window ``frames`` (T, 15, 3) at ``times`` (T,) was confirmed to be
+        ``name`` by the person performing it: adapt recognition to them. Runs on a
+        worker thread; raises on failure (the answer stands, nothing else changes)."""
+
 
 class Robot(Protocol):
     """Commands to the robot (every one goes through the safety governor)."""
@@ -109,11 +149,24 @@ class Emitter(Protocol):
     def event(self, kind: str, **fields: Any) -> None: ...
 
 
-class Background(Protocol):
-    """Runs slow work (learning) off the machine's thread; ``done`` is called with the
-    result or the exception, on the machine's thread (posted back through its queue)."""
+class Job(Protocol):
+    """One piece of submitted work."""
 
-    def submit(self, work: Any, done: Any) -> None: ...
+    def cancel(self) -> bool:
+        """Make sure the work never starts; False if it has started (or finished)."""
+
+
+class Background(Protocol):
+    """Runs slow work (classification, learning, adaptation) off the machine's thread.
+
+    ``done(result, error)`` is called once the work has run, with its result or the
+    exception it raised, on the worker's thread (the machine posts it back to its own
+    queue); never for a job cancelled before it started.
+    """
+
+    def submit(
+        self, work: Callable[[], Any], done: Callable[[Any, BaseException | None], None]
+    ) -> Job: ...
 
 
 @dataclass(frozen=True)
@@ -132,6 +185,9 @@ class Options:
     mirror: bool = True
     min_demo_seconds: float = 0.5
     min_window_frames: int = 10
+    #: Compare each demonstration with the lesson's earlier ones and ask for another
+    #: when it shows a different movement (:mod:`models.agreement`).
+    check_agreement: bool = True
     timeouts: Mapping[str, float] = field(
         default_factory=lambda: {
             "listen": 30.0,
@@ -140,6 +196,7 @@ class Options:
             "classify": 10.0,
             "learn": 30.0,
             "reproduce": 60.0,
+            "confirm": 15.0,
             "name": 8.0,
         }
     )

@@ -1,4 +1,7 @@
-"""The machine's ports backed by the bus: robot commands, robot lines, state and events.
+"""What the interaction machine sends, as contract messages on the bus: its robot
+commands (:class:`BusRobot`), its lines (:class:`BusSpeech`), its state changes and
+events (:class:`BusEmitter`) — the daemon's implementations of the machine's
+interfaces (:mod:`fsm.interfaces`).
 
 Everything the machine asks of the robot leaves as contract messages (``robot/command``,
 ``robot/motion``, ``robot/stiffness``); the robot adapter — in this process or another —
@@ -33,8 +36,8 @@ from adapters.messages import (
     SetStiffness,
     StateChanged,
 )
+from fsm.interfaces import Motion
 from fsm.lines import Lines
-from fsm.ports import Motion
 from models.nao import JOINTS, KINESTHETIC_JOINTS, POSTURES
 
 log = logging.getLogger(__name__)
@@ -63,7 +66,7 @@ class CommandGate:
 
 
 class BusRobot:
-    """:class:`fsm.ports.Robot` over the bus."""
+    """:class:`fsm.interfaces.Robot` over the bus."""
 
     def __init__(self, bus: BusPort, gate: CommandGate) -> None:
         self.bus = bus
@@ -137,7 +140,7 @@ class BusRobot:
 
 
 class BusSpeech:
-    """:class:`fsm.ports.Speech`: robot lines from the per-language files, on ``speech/say``."""
+    """:class:`fsm.interfaces.Speech`: robot lines from the language files on ``speech/say``."""
 
     def __init__(self, bus: BusPort, lines: Lines, lang: str) -> None:
         self.bus = bus
@@ -161,7 +164,7 @@ class EventLog(Protocol):
 
 
 class BusEmitter:
-    """:class:`fsm.ports.Emitter`: ``fsm/state`` and ``events`` on the bus, events in the log.
+    """:class:`fsm.interfaces.Emitter`: ``fsm/state`` and ``events`` on the bus, events in the log.
 
     With a ``gate``, the ``resumed`` event (the machine leaving ``stopped``) releases the
     daemon's e-stop latch, as it releases the robot adapters' (otherwise no command would
