@@ -1,4 +1,4 @@
-"""Ports shared by every adapter: the bus they talk through, their lifecycle, the errors.
+"""The base of every adapter: the bus it talks through, its lifecycle, the errors.
 
 Every adapter follows the same lifecycle (py_trees style): ``__init__`` takes its settings
 and a :class:`BusPort` and does nothing else; ``setup()`` connects and verifies (raising
@@ -137,9 +137,10 @@ class AdapterContext:
 
     ``grammar_phrases`` are the command phrases of the grammar (``fsm/commands.py``),
     handed to speech recognisers so they never keep a second, hand-written list;
-    ``grammar_jsgf`` is the same grammar as JSGF text. ``time_scale`` multiplies every
-    wait (1.0 = real time; tests use smaller values). ``speak`` tells the robot adapter
-    to voice ``speech/say`` itself (``speech_out: {adapter: robot}``).
+    ``grammar_jsgf`` is the same grammar as JSGF text; ``grammar_help`` the phrases
+    grouped by intent, each group's first one canonical (help texts). ``time_scale``
+    multiplies every wait (1.0 = real time; tests use smaller values). ``speak`` tells
+    the robot adapter to voice ``speech/say`` itself (``speech_out: {adapter: robot}``).
     """
 
     def __init__(
@@ -154,6 +155,7 @@ class AdapterContext:
         grammar_phrases: tuple[str, ...] = (),
         grammar_jsgf: str = "",
         parse_intent: Callable[[str], tuple[str | None, str | None]] | None = None,
+        grammar_help: tuple[tuple[str, tuple[str, ...]], ...] = (),
     ) -> None:
         self.robot_id = robot_id
         self.prefix = prefix
@@ -164,3 +166,4 @@ class AdapterContext:
         self.grammar_phrases = grammar_phrases
         self.grammar_jsgf = grammar_jsgf
         self.parse_intent = parse_intent
+        self.grammar_help = grammar_help

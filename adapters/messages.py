@@ -116,7 +116,7 @@ EVENT_KINDS: Final[tuple[str, ...]] = (
     "adapter",
     "named",
     "confirm",
-    "ignored",
+    "heard",
     "robot_link",
     "demo_rejected",
 )

@@ -17,6 +17,7 @@ import copy
 import json
 import logging
 import queue
+import re
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -147,15 +148,29 @@ def zenoh_config(cfg: AppConfig, role: Literal["daemon", "client"]) -> dict[str,
     return data
 
 
+#: Where Zenoh's errors say which Rust source line raised them (`` at /…/x.rs:86.``).
+_RUST_SOURCE = re.compile(r"\s+at\s+(?:[A-Za-z]:)?[^\s]*\.rs:\d+(?::\d+)?\.?")
+#: A JSON5 error wrapped in its Rust debug form.
+_JSON5_ERR = re.compile(r'Json5Err\(Message \{ msg: "(.*?)", location: .*\}\)')
+
+
+def zenoh_message(err: BaseException) -> str:
+    """Zenoh's error text for a person: without Rust source paths and debug wrappers."""
+    text = _JSON5_ERR.sub(lambda m: m.group(1), str(err))
+    return _RUST_SOURCE.sub("", text).strip()
+
+
 def open_session(conf: dict[str, Any]) -> zenoh.Session:
     try:
         zconf = zenoh.Config.from_json5(json.dumps(conf))
     except Exception as err:  # zenoh raises its own error type for bad configs
-        raise ConfigError(f"zenoh: the configuration is not accepted by Zenoh: {err}") from err
+        raise ConfigError(
+            f"zenoh: the configuration is not accepted by Zenoh: {zenoh_message(err)}"
+        ) from err
     try:
         return zenoh.open(zconf)
     except Exception as err:
-        raise NotReady(f"cannot open the Zenoh session ({err})") from err
+        raise NotReady(f"cannot open the Zenoh session ({zenoh_message(err)})") from err
 
 
 # --------------------------------------------------------------------------- bus

@@ -201,8 +201,13 @@ _TAGS = {
 }
 
 
-def format_validation_error(source: str, err: ValidationError) -> str:
-    """One line per problem: ``<file>: <key.path>: <what was expected> (got <value>)``."""
+def format_validation_error(
+    source: str, err: ValidationError, overrides: tuple[str, ...] | list[str] = ()
+) -> str:
+    """One line per problem: ``<file>: <key.path>: <what was expected> (got <value>)``;
+    a problem with a key set by ``--set KEY=VALUE`` names that option instead of the
+    file."""
+    given = [(a.split("=", 1)[0].strip(), a) for a in overrides if "=" in a]
     lines = []
     for e in err.errors():
         where = _format_loc(tuple(e["loc"]), _TAGS)
@@ -221,7 +226,11 @@ def format_validation_error(source: str, err: ValidationError) -> str:
         shown = "" if e["type"] in ("missing", "extra_forbidden") else f" (got {got!r})"
         if len(shown) > 120:
             shown = shown[:117] + "...)"
-        lines.append(f"{source}: {where}: {msg}{shown}")
+        origin = source
+        for dotted, assignment in given:
+            if where == dotted or where.startswith(dotted + ".") or dotted.startswith(where + "."):
+                origin = f"--set {assignment}"
+        lines.append(f"{origin}: {where}: {msg}{shown}")
     return "\n".join(lines)
 
 
@@ -276,19 +285,26 @@ def load_config(
     data = copy.deepcopy(data)
     for assignment in overrides:
         _apply_override(data, assignment)
-    return config_from_dict(data, source=source, base_dir=p.resolve().parent)
+    return config_from_dict(
+        data, source=source, base_dir=p.resolve().parent, overrides=tuple(overrides)
+    )
 
 
 def config_from_dict(
-    data: dict[str, Any], *, source: str = "<config>", base_dir: Path | None = None
+    data: dict[str, Any],
+    *,
+    source: str = "<config>",
+    base_dir: Path | None = None,
+    overrides: tuple[str, ...] = (),
 ) -> AppConfig:
-    """Validate an already-parsed configuration mapping."""
+    """Validate an already-parsed configuration mapping (``overrides``: the ``--set``
+    assignments applied to it, named in the errors they cause)."""
     if "base_dir" in data:
         raise ConfigError(f"{source}: base_dir: unknown key (not part of the configuration)")
     try:
         cfg = AppConfig.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(format_validation_error(source, err)) from err
+        raise ConfigError(format_validation_error(source, err, overrides)) from err
     if base_dir is not None:
         cfg = cfg.model_copy(update={"base_dir": base_dir})
     return cfg

@@ -1151,8 +1151,15 @@ def read_movement_file(path: str | Path) -> MovementFile:
             except (zipfile.BadZipFile, OSError, ValueError, EOFError) as err:
                 raise bad(f"member {member!r} is damaged ({err})") from None
 
+        if not infos:
+            raise bad("the archive is empty (expected manifest.json and .npy members, as "
+                      "`naomi movements export` writes them)")
+        if "manifest.json" not in infos:
+            raise bad(f"it has no manifest.json (members: {', '.join(sorted(infos)[:5])}"
+                      f"{', …' if len(infos) > 5 else ''})")
+        raw = read("manifest.json")
         try:
-            manifest = json.loads(read("manifest.json").decode("utf-8"))
+            manifest = json.loads(raw.decode("utf-8"))
         except (ValueError, UnicodeDecodeError) as err:
             raise bad(f"manifest.json is not JSON ({err})") from None
         if not isinstance(manifest, dict):

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from adapters.base import Adapter, AdapterContext, BusPort, ConfigError
+from adapters.messages import INTENTS
 from app.config import AppConfig
 from fsm import commands
 
@@ -51,7 +52,22 @@ def adapter_context(cfg: AppConfig, movement_names: Sequence[str] = ()) -> Adapt
         grammar_phrases=tuple(commands.phrases(languages)),
         grammar_jsgf=commands.jsgf(asr_lang, names=tuple(movement_names)),
         parse_intent=lambda text: _parse(text, languages),
+        grammar_help=_help(languages),
     )
+
+
+def _help(languages: tuple[str, ...]) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """Per intent, its phrases in every language (the canonical one of each first)."""
+    out = []
+    for intent in INTENTS:
+        firsts: list[str] = []
+        rest: list[str] = []
+        for lang in languages:
+            phrases = commands.intent_phrases(intent, lang)
+            firsts.append(phrases[0])
+            rest.extend(phrases[1:])
+        out.append((intent, (" / ".join(firsts), *rest)))
+    return tuple(out)
 
 
 def _parse(text: str, languages: tuple[str, ...]) -> tuple[str | None, str | None]:
@@ -69,6 +85,13 @@ def build_adapter(
         settings = settings.model_copy(update={"path": str(cfg.resolve(settings.path))})
     if name == "none" or (section == "speech_out" and name == "robot"):
         return None
+    if (  # the console shows the robot's lines already: the log voice need not print
+        section == "speech_out"
+        and name == "log"
+        and cfg.speech_in.adapter == "console"
+        and getattr(cfg.speech_in, "show_lines", False)
+    ):
+        settings = settings.model_copy(update={"print_lines": False})
     target = REGISTRY.get((section, name))
     if target is None:
         raise ConfigError(f"{section}.adapter: no adapter named {name!r}")

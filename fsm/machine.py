@@ -14,7 +14,8 @@ and the callbacks the table names. What it does per skeleton frame (mirroring,
 recording, the calibration trigger) is looked up in the table's per-state sets:
 frames do not go through ``transitions`` (that would cost more than the whole
 per-frame budget). A command that no transition takes is answered with the table's
-spoken hint (:func:`fsm.table.hint`) and an ``ignored`` event. Every real transition
+spoken hint (:func:`fsm.table.hint`); every utterance is reported by a ``heard`` event
+(what was understood, whether anything took it). Every real transition
 is published through :meth:`Emitter.state_changed`.
 """
 
@@ -425,14 +426,28 @@ class Interaction:
         self._touch.append([float(r.angles[n]) for n in KINESTHETIC_JOINTS])
 
     def _on_heard(self, h: Heard) -> None:
+        """An utterance: its intent fires its trigger (a bare name ``bare_name``); the
+        ``heard`` event then says what was understood and whether anything took it
+        (published after the state changes it caused)."""
+        intent = h.intent
+        state = self.state
+        handled = self._heard(h)
+        fields: dict[str, Any] = {"text": h.text[:200], "intent": None, "handled": handled,
+                                  "state": state}
+        if intent is not None:
+            fields["intent"] = intent.name
+            if intent.argument:
+                fields["argument"] = intent.argument
+        self.emitter.event("heard", **fields)
+
+    def _heard(self, h: Heard) -> bool:
         intent = h.intent
         if intent is None:  # no command: perhaps a bare name, when one was asked for
             try:
                 name = normalise_name(h.text)
             except ValueError:
-                return
-            self._fire("bare_name", name=name)
-            return
+                return False
+            return self._fire("bare_name", name=name)
         data: dict[str, Any] = {}
         if intent.name == "name":
             try:
@@ -441,7 +456,7 @@ class Interaction:
                 self.emitter.event("error", reason=f"bad name: {err}")
                 log.info("naomi: %s", err)
                 self.say("bad_name")
-                return
+                return False
         elif intent.name == "show":
             text = intent.argument or ""
             try:
@@ -449,17 +464,18 @@ class Interaction:
             except ValueError:
                 data["movement"] = text
             data["spoken"] = text
-        if not self._fire(intent.name, **data):
-            self._ignored(intent.name)
+        if self._fire(intent.name, **data):
+            return True
+        self._ignored(intent.name)
+        return False
 
     def _ignored(self, intent: str) -> None:
-        """A command no transition took: say the table's hint and report it."""
+        """A command no transition took: say the table's hint and log it."""
         state = self.state
         needs_robot = intent in ROBOT_INTENTS and not self.robot_ready
         line = ROBOT_HINT if needs_robot and state != "stopped" else hint(intent, state)
         log.info("naomi: %r does nothing in state %s%s", intent, state,
                  f" (hint {line!r})" if line else "")
-        self.emitter.event("ignored", intent=intent, state=state)
         if line:
             candidate = self._answer.result.candidate if self._answer else None
             self.say(line, movement=_display(candidate or ""))

@@ -107,7 +107,9 @@ def test_other_commands_while_asked_get_the_question_again() -> None:
     r.hear("learn this movement")
     assert r.state == "confirm" and len(r.emitter.states) == n
     assert r.speech.lines[-1] == ("hint_yes_no", {"movement": "goodbye"})
-    assert {"kind": "ignored", "intent": "teach", "state": "confirm"} in r.emitter.events
+    heard = r.emitter.events[-1]
+    assert heard == {"kind": "heard", "text": "learn this movement", "intent": "teach",
+                     "handled": False, "state": "confirm"}
 
 
 def test_a_failed_adaptation_is_reported_and_changes_nothing() -> None:
@@ -213,7 +215,8 @@ def test_a_command_ignored_while_stopped_gets_a_spoken_hint(
     r.hear("show me goodbye")
     assert r.state == "stopped"
     assert r.speech.ids()[-1] == "hint_stopped"
-    assert {"kind": "ignored", "intent": "show", "state": "stopped"} in r.emitter.events
+    heard = [e for e in r.emitter.events if e["kind"] == "heard"][-1]
+    assert (heard["intent"], heard["argument"], heard["handled"]) == ("show", "goodbye", False)
     mine = [rec for rec in caplog.records if rec.name == "fsm.machine"]
     assert any("'show' does nothing in state stopped" in rec.getMessage() for rec in mine)
     assert not any("Can't trigger" in rec.getMessage() for rec in caplog.records)
@@ -287,10 +290,10 @@ def test_a_bad_name_is_said_to_be_bad() -> None:
     r = rig(demos_to_learn=1)
     to_imitate(r)
     r.hear("learn this movement")
-    r.hear("call it 123")
+    r.hear("call it " + " ".join(["abcdefghij"] * 5))  # 54 characters
     assert r.speech.ids()[-1] == "bad_name"
     err = [e for e in r.emitter.events if e["kind"] == "error"][-1]
-    assert "bad name" in err["reason"] and "normalize_name" not in err["reason"]
+    assert "bad name" in err["reason"] and "_name(" not in err["reason"]
 
 
 # --------------------------------------------------------------------------- demonstrations
@@ -321,7 +324,9 @@ def test_a_demonstration_unlike_the_others_is_left_out_and_another_asked_for() -
         r.hear("stop")
     assert r.state == "listen"
     assert r.speech.lines[-1] == ("demo_disagrees", {"n": 3})
-    assert r.emitter.events[-1] == {"kind": "demo_rejected", "n": 3}
+    assert [e for e in r.emitter.events if e["kind"] == "demo_rejected"] == [
+        {"kind": "demo_rejected", "n": 3}
+    ]
     assert len(r.machine.demos) == 2
     r.hear("start")
     feed(r, demo("goodbye", 2))

@@ -4,7 +4,10 @@
 ``Utterance(text, source="console")`` on ``speech/heard`` (the daemon matches it against
 the grammar of every active language, so Portuguese works as well as English); the
 robot's lines (``speech/say``) and the state changes (``fsm/state``) are printed, so the
-terminal shows the whole conversation. Typing ``?`` lists the command phrases.
+terminal shows the whole conversation — once: while the console prints them on a
+terminal, the log records that say the same (the voice's "say …", the daemon's
+"state … -> …") are kept off that terminal. Typing ``?`` lists the commands, one
+example each; ``? all`` every phrasing.
 
 Standard input that is not a terminal (a pipe, ``/dev/null`` under a service manager)
 is read the same way; at its end (EOF) the adapter stops reading — without a busy loop —
@@ -47,6 +50,51 @@ class ConsoleSettings(BaseModel):
     hint: bool = Field(default=True, description="print a short help line at start")
 
 
+#: Log records that repeat what the console prints: (logger, message template).
+CONVERSATION_RECORDS: frozenset[tuple[str, str]] = frozenset(
+    {("adapters.speech.voice", "say [%s] %s"), ("app.machine_outputs", "state %s -> %s (%s)")}
+)
+
+
+class _NotTheConversation(logging.Filter):
+    """Drops the log records the console already shows (see the module docstring)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return (record.name, record.msg) not in CONVERSATION_RECORDS
+
+
+def _terminal_handlers(out: TextIO) -> list[logging.Handler]:
+    """Root log handlers that write to the same terminal as ``out``."""
+    try:
+        if not out.isatty():
+            return []
+    except (AttributeError, ValueError):
+        return []
+    handlers = []
+    for handler in logging.getLogger().handlers:
+        stream = getattr(handler, "stream", None)
+        try:
+            if stream is not None and stream.isatty():
+                handlers.append(handler)
+        except (AttributeError, ValueError):
+            continue
+    return handlers
+
+
+def help_lines(groups: tuple[tuple[str, tuple[str, ...]], ...], every: bool = False) -> list[str]:
+    """The console's help: one line per intent with its first phrasing(s), or (``every``)
+    all of them."""
+    if not groups:
+        return ["naomi: no commands known"]
+    width = max(len(intent) for intent, _ in groups)
+    lines = ["naomi: every way to say each command:" if every else
+             "naomi: commands (one example each; '? all' for every way to say them):"]
+    for intent, examples in groups:
+        shown = examples if every else examples[:1]
+        lines.append(f"  {intent:<{width}}  " + " | ".join(shown).replace("{name}", "<name>"))
+    return lines
+
+
 class ConsoleSpeechIn:
     """Reads typed commands, prints the robot's side of the conversation."""
 
@@ -70,10 +118,17 @@ class ConsoleSpeechIn:
         self._printer: threading.Thread | None = None
         self.eof = threading.Event()
         self.sent = 0
+        self._filter = _NotTheConversation()
+        self._filtered: list[logging.Handler] = []
 
     # lifecycle -----------------------------------------------------------------
 
     def setup(self) -> None:
+        out = self._stdout if self._stdout is not None else sys.stdout
+        if self.settings.show_lines and self.settings.show_states:
+            for handler in _terminal_handlers(out):
+                handler.addFilter(self._filter)
+                self._filtered.append(handler)
         if self.settings.show_lines:
             self.bus.subscribe(SUFFIX_SAY, Say, self._on_say)
         if self.settings.show_states:
@@ -97,6 +152,9 @@ class ConsoleSpeechIn:
 
     def close(self) -> None:
         self._stop.set()
+        for handler in self._filtered:
+            handler.removeFilter(self._filter)
+        self._filtered = []
         self._out.put(None)
         if self._printer is not None:
             self._printer.join(timeout=2.0)
@@ -137,8 +195,12 @@ class ConsoleSpeechIn:
                 text = raw.strip()
                 if not text:
                     continue
-                if text in ("?", "help"):
-                    self._out.put("naomi: commands: " + ", ".join(self.ctx.grammar_phrases))
+                if text in ("?", "help", "? all", "help all"):
+                    groups = self.ctx.grammar_help or tuple(
+                        (p, (p,)) for p in self.ctx.grammar_phrases
+                    )
+                    for line in help_lines(groups, every=text.endswith("all")):
+                        self._out.put(line)
                     continue
                 self._send(text[:1000])
         except (OSError, ValueError, UnicodeDecodeError) as err:

@@ -20,7 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 from types import FrameType
 
-from adapters.base import NaomiError
+from adapters.base import NaomiError, NotReady
 from adapters.messages import SUFFIX_HEARD, SUFFIX_SKELETON, Message, SkeletonFrame, Utterance
 from app.commands.common import config_from_args
 
@@ -48,6 +48,13 @@ def run(args: argparse.Namespace) -> int:
 
     keys = (SUFFIX_SKELETON,) if args.no_speech else (SUFFIX_SKELETON, SUFFIX_HEARD)
     out = Path(args.output)
+    if out.exists() and not args.force:
+        raise NaomiError(f"{out} exists (use --force to overwrite it)")
+    bus = Bus(cfg, role="client")
+    try:
+        bus.setup()  # before the file: a failure leaves nothing behind
+    except NotReady as err:
+        raise NaomiError(f"cannot record: {err}") from err
     try:
         writer = RecordingWriter(
             out,
@@ -58,8 +65,10 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.force,
         )
     except FileExistsError as err:
+        bus.close()
         raise NaomiError(f"{err} (use --force)") from err
     except OSError as err:
+        bus.close()
         raise NaomiError(f"{out}: cannot write ({err.strerror or err})") from err
 
     # Bus callbacks must not block: they stamp the arrival time and enqueue.
@@ -79,10 +88,8 @@ def run(args: argparse.Namespace) -> int:
 
     signal.signal(signal.SIGTERM, handler)
     signal.signal(signal.SIGINT, handler)
-    bus = Bus(cfg, role="client")
     frames = 0
     try:
-        bus.setup()
         bus.subscribe(SUFFIX_SKELETON, SkeletonFrame, on(SUFFIX_SKELETON))
         if not args.no_speech:
             bus.subscribe(SUFFIX_HEARD, Utterance, on(SUFFIX_HEARD))
@@ -128,10 +135,12 @@ def run(args: argparse.Namespace) -> int:
         endpoints = cfg.zenoh.get("connect", {}).get("endpoints", []) or cfg.zenoh.get(
             "listen", {}
         ).get("endpoints", [])
+        out.unlink(missing_ok=True)  # a header alone is no recording, and blocks a retry
         print(
             f"naomi: nothing arrived for robot_id {cfg.robot_id!r} at {endpoints} (is a "
-            "daemon or a skeleton source running with this config?)",
+            f"daemon or a skeleton source running with this config?); {out} not written",
             file=sys.stderr,
             flush=True,
         )
+        return 1
     return 0
