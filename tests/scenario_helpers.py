@@ -200,10 +200,11 @@ class WireClient:
     def put(self, suffix: str, payload: dict[str, Any]) -> None:
         self.publisher(suffix).put(json.dumps(payload))
 
-    def say(self, text: str) -> float:
-        """Publish an utterance (as an ASR would); returns the monotonic send time."""
+    def say(self, text: str, lang: str = "en") -> float:
+        """Publish an utterance in ``lang`` (as an ASR would); returns the monotonic send
+        time."""
         t = now()
-        self.put("speech/heard", {"text": text, "lang": "en", "source": "test"})
+        self.put("speech/heard", {"text": text, "lang": lang, "source": "test"})
         return t
 
     def estop(self, reason: str = "test") -> float:

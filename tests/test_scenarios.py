@@ -84,6 +84,8 @@ DEPLOYMENTS = ("in_daemon", "own_processes", "naoqi_emulator")
 EMULATOR_READY = re.compile(r"naoqi-emulator listening on (tcp://\S+)")
 
 across = pytest.mark.parametrize("deployment", DEPLOYMENTS, indirect=True)
+#: Scenarios whose wiring does not differ between deployments: the daemon in-process.
+in_daemon = pytest.mark.parametrize("deployment", ["in_daemon"], indirect=True)
 
 
 @dataclass
@@ -94,6 +96,8 @@ class Deployment:
     hand: Hand
     daemon: Any = None
     procs: Procs = field(default_factory=Procs)
+    #: The in-process daemon (``in_daemon`` only), for test doubles of its library.
+    inproc: Any = None
 
 
 # --------------------------------------------------------------------------- fixtures
@@ -116,10 +120,11 @@ def deploy(name: str, tmp: Path, library: Path) -> Iterator[Deployment]:
         hand: Hand
         alive: tuple[str, ...]
         the_daemon: Any = None
+        inproc: Any = None
         if name == "in_daemon":
             cfg = _config(tmp, port, library, robot={"adapter": "sim"},
                           speech_out={"adapter": "log", "print_lines": False})
-            d = stack.enter_context(in_process_daemon(cfg))
+            d = inproc = stack.enter_context(in_process_daemon(cfg))
             hand = SimHand(d.adapters["robot"].sim)
             alive = ("robot", "speech_out")
         elif name == "own_processes":
@@ -155,7 +160,7 @@ def deploy(name: str, tmp: Path, library: Path) -> Iterator[Deployment]:
         child = Child(client, time_scale=SCALE)
         stack.callback(child.close)
         client.wait_state("imitate", WAIT)
-        yield Deployment(name, client, child, hand, the_daemon, procs)
+        yield Deployment(name, client, child, hand, the_daemon, procs, inproc)
     if the_daemon is not None:
         assert the_daemon.last_code == 0, the_daemon.output()[-3000:]
         assert "Traceback" not in the_daemon.output(), the_daemon.output()[-3000:]
@@ -555,6 +560,163 @@ def test_emergency_stop_halts_the_robot_until_resume(world: Deployment) -> None:
     c.wait_state("imitate", WAIT, k)
     assert c.state_path(k) == ["reproduce", "stopped", "imitate"]
     assert stopped["_at"] >= sent
+
+
+# --------------------------------------------------------------------------- ask when unsure
+
+
+class AskingLibrary:
+    """The daemon's library, except that a movement it recognises is only plausible:
+    the answer is "ask" (a test double standing for an unsure classifier)."""
+
+    def __init__(self, real: Any) -> None:
+        self.real = real
+        self.adapted: list[tuple[str, int]] = []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.real, name)
+
+    def classify(self, frames: Any, times: Any) -> Any:
+        from fsm.interfaces import Classification
+
+        answer = self.real.classify(frames, times)
+        if answer.decision == "known":
+            return Classification(None, answer.movement, answer.confidence, "ask")
+        return answer
+
+    def adapt(self, name: str, frames: Any, times: Any) -> None:
+        self.adapted.append((name, len(frames)))
+        self.real.adapt(name, frames, times)
+
+
+@contextmanager
+def asking(d: Deployment) -> Iterator[AskingLibrary]:
+    machine = d.inproc.machine
+    double = AskingLibrary(machine.library)
+    machine.library = double
+    try:
+        yield double
+    finally:
+        machine.library = double.real
+
+
+def wave_and_ask(d: Deployment) -> dict[str, int]:
+    c, child = d.client, d.child
+    m = c.mark()
+    child.perform("goodbye", 10.0, settle=False)
+    t0 = now()
+    wait_until("the wave under way", lambda: now() > t0 + child.wall(0.8), WAIT)
+    c.say("do you know this movement?")
+    return m
+
+
+@in_daemon
+def test_a_plausible_movement_is_asked_about_yes_reproduces_it_no_teaches(
+    world: Deployment,
+) -> None:
+    c, child = world.client, world.child
+    with asking(world) as library:
+        m = wave_and_ask(world)
+        confirm = c.wait_event("confirm", WAIT, m)
+        assert confirm["movement"] == "goodbye" and 0.0 <= confirm["confidence"] <= 1.0
+        c.wait_state("confirm", WAIT, m)
+        question = c.wait_line("confirm", WAIT, m)
+        assert "goodbye?" in question["text"]  # "Is it goodbye?"
+        assert not [e for e in c.events.since(m["events"]) if e["kind"] == "recognized"]
+        c.say("yes")
+        recognized = c.wait_event("recognized", WAIT, m)
+        assert (recognized["movement"], recognized["confirmed"]) == ("goodbye", True)
+        reproduced = c.wait_event("reproduced", WAIT, m, movement="goodbye")
+        c.wait_state("imitate", WAIT, m)
+        assert reproduced["ok"] is True
+        assert c.state_path(m) == ["record", "classify", "confirm", "reproduce", "imitate"]
+        assert [n for n, _ in library.adapted] == ["goodbye"]
+        assert library.adapted[0][1] >= 30  # the query window
+
+        wait_until("the wave over", lambda: not child.busy, WAIT)
+        m = wave_and_ask(world)
+        c.wait_state("confirm", WAIT, m)
+        c.say("não", lang="pt")
+        c.wait_state("listen", WAIT, m)
+        c.wait_line("confirm_no", WAIT, m)  # "… Will you teach me?"
+        c.say("cancel")
+        c.wait_state("imitate", WAIT, m)
+        assert c.state_path(m) == ["record", "classify", "confirm", "listen", "imitate"]
+        assert len(library.adapted) == 1
+        wait_until("the wave over", lambda: not child.busy, WAIT)
+
+
+# --------------------------------------------------------------------------- a lesson in pt
+
+
+@in_daemon
+def test_a_lesson_in_portuguese_with_an_odd_demonstration_waits_for_its_accented_name(
+    world: Deployment,
+) -> None:
+    """"aprende este movimento", demonstrations started and stopped in Portuguese; one
+    of them is another movement: the robot says so and asks for another; the lesson is
+    learned, but announced only once it has its name, "avião", which the robot says back
+    and which works from then on."""
+    c, child = world.client, world.child
+    m = c.mark()
+    c.say("aprende este movimento", lang="pt")
+    c.wait_state("listen", WAIT, m)
+    for n, (movement, style) in enumerate(
+        [("punch", 7), ("punch", 7), ("goodbye", 3), ("punch", 7)], start=1
+    ):
+        k = c.mark()
+        c.say("começa", lang="pt")
+        c.wait_state("record_demo", WAIT, k)
+        child.perform(movement, 3.0, style=style, settle=False)
+        wait_until("the demonstration", lambda: not child.busy, WAIT)
+        c.say("pára", lang="pt")
+        if n == 3:
+            rejected = c.wait_event("demo_rejected", WAIT, k)
+            assert rejected["n"] == 3
+            line = c.wait_line("demo_disagrees", WAIT, k)
+            assert "number 3" in line["text"]
+            c.wait_state("listen", WAIT, k)
+        else:
+            c.wait_event("demo_recorded", WAIT, k, n=min(n, 3))
+    learned = c.wait_event("learned", WAIT, m)  # stored under a default name …
+    c.wait_line("ask_name", WAIT, m)
+    k = c.mark()
+    wait_until("a moment", lambda: now() > learned["_at"] + 1.0, WAIT)
+    assert "learned" not in c.lines_said(m), c.lines_said(m)  # … not announced
+    assert c.current_state() == "learn"
+    c.say("chama-lhe avião", lang="pt")
+    said = c.wait_line("learned", WAIT, k)
+    assert "avião" in said["text"]  # said back as written
+    c.wait_event("named", WAIT, k, movement="avião")
+    c.wait_event("reproduced", WAIT, k, movement="avião")
+    c.wait_state("imitate", WAIT, k)
+    assert "avião" in c.movements()
+    assert c.get("movements/avião")[0]["name"] == "avião"
+    assert not [e for e in c.events.since(m["events"]) if e["kind"] == "error"]
+    k = c.mark()
+    c.say("mostra-me avião", lang="pt")
+    shown = c.wait_line("show", WAIT, k)
+    assert "avião" in shown["text"]
+    c.wait_event("reproduced", WAIT, k, movement="avião")
+    c.wait_state("imitate", WAIT, k)
+
+
+@in_daemon
+def test_a_command_that_does_nothing_while_stopped_gets_a_spoken_hint(
+    world: Deployment,
+) -> None:
+    c = world.client
+    m = c.mark()
+    c.estop("scenario test")
+    c.wait_state("stopped", WAIT, m)
+    k = c.mark()
+    c.say("show me goodbye")
+    c.wait_line("hint_stopped", WAIT, k)  # "I'm stopped. Say continue, …"
+    heard = c.wait_event("heard", WAIT, k, intent="show")
+    assert (heard["handled"], heard["state"]) == (False, "stopped")
+    assert c.state_path(k) == []
+    c.say("resume")
+    c.wait_state("imitate", WAIT, k)
 
 
 def test_first_motion_after_finds_the_start_of_a_movement() -> None:
