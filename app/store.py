@@ -1155,8 +1155,8 @@ def read_movement_file(path: str | Path) -> MovementFile:
             raise bad("the archive is empty (expected manifest.json and .npy members, as "
                       "`naomi movements export` writes them)")
         if "manifest.json" not in infos:
-            raise bad(f"it has no manifest.json (members: {', '.join(sorted(infos)[:5])}"
-                      f"{', …' if len(infos) > 5 else ''})")
+            raise bad(f"member 'manifest.json' is missing (the archive holds "
+                      f"{', '.join(sorted(infos)[:5])}{', …' if len(infos) > 5 else ''})")
         raw = read("manifest.json")
         try:
             manifest = json.loads(raw.decode("utf-8"))

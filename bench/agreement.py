@@ -1,12 +1,14 @@
 """Choose and check the demonstration-agreement thresholds of :mod:`models.agreement`.
 
 Synthetic lessons (:mod:`models.human`): a person (height 1.0-1.85 m, one style per
-person and movement) repeats a movement three times (each repetition its own sensor
-noise and ±10 % speed and amplitude) — pairs of the *same* movement — and does two
-different movements in a row — pairs of *different* movements. The dissimilarity of
-every pair is computed in body space and, retargeted to NAO's arm angles, in joint
-space. On the calibration people (seeds 0-…) the threshold with the smallest balanced
-error is chosen; on held-out people (other seeds) the error rates of the shipped
+person and movement) repeats a movement three times — as separate performances (each
+repetition its own sensor noise and ±10 % speed and amplitude) and as demonstrations
+cut from one continuous stream (starting where the last one ended, stopped a little
+early or late) — pairs of the *same* movement — and does two different movements —
+pairs of *different* movements. The dissimilarity of every pair is computed in body
+space and, retargeted to NAO's arm angles, in joint space. On the calibration people
+(seeds 0-…) the threshold is the smallest that rejects at most 1 % of the same pairs
+(:data:`MAX_REJECTED`); on held-out people (other seeds) the error rates of the shipped
 thresholds are measured.
 
     .venv/bin/python bench/agreement.py            # one result line
@@ -30,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from models import agreement
 from models.body import JOINTS
-from models.human import ALL_MOVEMENTS, Body, perform
+from models.human import ALL_MOVEMENTS, Body, Performer, Step, perform
 from models.nao import KINESTHETIC_JOINTS
 from models.retarget import Retargeter
 
@@ -51,6 +53,26 @@ def lesson(movement: str, person: int, rep: int, style: int, height: float) -> n
         rng=int(g.integers(1 << 30)),
     )
     return frames
+
+
+def streamed_lesson(
+    movement: str, person: int, style: int, height: float
+) -> list[np.ndarray]:
+    """Three demonstrations cut from one continuous stream, as the daemon records them:
+    the person starts a little before or after "start", lowers the arms at the end, and
+    "stop" comes a little early or late (4-6 s, from a few frames before the end of the
+    movement to a few after)."""
+    g = np.random.default_rng(20_000 * person + zlib.crc32(movement.encode()) % 97)
+    performer = Performer(Body.from_height(height), rate_hz=30.0, rng=int(g.integers(1 << 30)))
+    demos = []
+    for _ in range(3):
+        seconds = float(g.uniform(4.0, 6.0))
+        performer.set_steps([Step(movement, duration_s=seconds, style=style,
+                                  speed=float(g.uniform(0.9, 1.1)))])
+        demos.append(performer.next(int(seconds * 30) + int(g.integers(-10, 15))).frames)
+        performer.set_steps([])
+        performer.next(int(g.integers(15, 60)))  # "start" again after a pause
+    return demos
 
 
 def joint_space(frames: np.ndarray) -> np.ndarray:
@@ -75,6 +97,9 @@ def pairs(people: range) -> Iterator[tuple[bool, np.ndarray, np.ndarray]]:
         for m in moves[:4]:
             style = int(g.integers(1 << 20))
             demos[m] = [lesson(m, person, rep, style, height) for rep in range(3)]
+            streamed = streamed_lesson(m, person, style, height)
+            yield True, streamed[0], streamed[1]
+            yield True, streamed[1], streamed[2]
         for reps in demos.values():
             yield True, reps[0], reps[1]
             yield True, reps[1], reps[2]
@@ -98,14 +123,18 @@ def scores(people: range) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return {k: (np.asarray(s), np.asarray(d)) for k, (s, d) in out.items()}
 
 
+#: Largest share of same-movement pairs the threshold may reject: asking a child with
+#: cerebral palsy to repeat a movement that was right costs effort and patience, so a
+#: right demonstration should rarely be refused; the price is some different pairs
+#: accepted (reported).
+MAX_REJECTED = 0.01
+
+
 def best_threshold(same: np.ndarray, diff: np.ndarray) -> tuple[float, float]:
-    """The threshold with the smallest balanced error (ties: the middle of the best
-    range), and that error."""
-    cands = np.unique(np.concatenate([same, diff]))
-    mids = np.concatenate([[cands[0] - 1e-6], (cands[:-1] + cands[1:]) / 2, [cands[-1] + 1e-6]])
-    errs = np.array([0.5 * (np.mean(same > t) + np.mean(diff <= t)) for t in mids])
-    best = np.flatnonzero(errs == errs.min())
-    return float(np.median(mids[best])), float(errs.min())
+    """The smallest threshold (to 0.01) that rejects at most :data:`MAX_REJECTED` of the
+    same-movement pairs, and the share of different pairs it accepts."""
+    t = float(np.ceil(np.quantile(same, 1.0 - MAX_REJECTED) * 100.0) / 100.0)
+    return t, float(np.mean(diff <= t))
 
 
 def main() -> int:
@@ -130,8 +159,9 @@ def main() -> int:
                   f"{np.round(np.percentile(same, q), 3).tolist()}")
             print(f"{space}: different pairs n={len(diff)} percentiles {q}: "
                   f"{np.round(np.percentile(diff, q), 3).tolist()}")
-            print(f"{space}: calibration threshold {chosen:.3f} (balanced error {err:.3f}); "
-                  f"shipped {shipped}")
+            print(f"{space}: calibration threshold {chosen:.2f} (rejects <= "
+                  f"{100 * MAX_REJECTED:.0f} % of same pairs, accepts {100 * err:.1f} % of "
+                  f"different ones); shipped {shipped}")
         parts.append(f"{space} threshold {shipped} (calibration best {chosen:.2f}): held-out "
                      f"same rejected {100 * frr:.1f} % of {len(hs)}, different accepted "
                      f"{100 * far:.1f} % of {len(hd)}")

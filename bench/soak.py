@@ -64,7 +64,7 @@ TAUGHT = ("soak wave", "soak punch", "soak swim")
 SHOWN = ("goodbye", "clapping", "airplane", "the moonwalk", "soak wave", "soak punch")
 CHATTER = ("hello there", "what a nice robot", "hmm", "look at me", "banana",
            "can you dance", "i like trains")
-STATE_LINE = re.compile(r"app\.ports: state (\S+) -> (\S+) \((\S+)\)")
+STATE_LINE = re.compile(r"app\.machine_outputs: state (\S+) -> (\S+) \((\S+)\)")
 #: Timeouts (seconds before the time scale) in the soak: as configured by default,
 #: shorter for listen so that an abandoned lesson does not stall the machine for long.
 TIMEOUTS = {"listen": 12.0, "record_demo": 20.0, "kinesthetic": 10.0, "classify": 30.0,

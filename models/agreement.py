@@ -5,12 +5,14 @@ others once their timing is aligned: three demonstrations of unrelated movements
 generalise into a signature that is none of them. The measure compares two
 demonstrations after dynamic time warping (DTW), relative to how much they move:
 
-    dissimilarity(a, b) = RMS over the DTW path of ‖a_i − b_j‖ / max(FLOOR, scale)
+    dissimilarity(a, b) = median over the DTW path of ‖a_i − b_j‖ / max(FLOOR, scale)
 
 where ``scale`` is the RMS distance of the two demonstrations' frames from their own
 mean posture (how far the movement travels), and the path may leave a tenth of either
-demonstration unmatched at its start and end (:data:`PSI`). Repeats of one movement score low
-whatever their speed or timing; different movements score high.
+demonstration unmatched at its start and end (:data:`PSI`). The median, not the mean,
+lets a stretch that only one of them has (a pause, a late "stop") count for little.
+Repeats of one movement score low whatever their speed or timing; different movements
+score high.
 
 Both kinds of demonstration are compared as body points in shoulder widths, so one
 threshold serves both: skeleton frames (T, 15, 3) are made torso-relative and scaled by
@@ -44,9 +46,9 @@ _TORSO, _LEFT_SHOULDER, _RIGHT_SHOULDER = 2, 3, 6
 FLOOR: Final[float] = 0.15
 #: Dissimilarity above which two skeleton demonstrations show different movements
 #: (chosen by bench/agreement.py, see docs/agreement.md).
-BODY_THRESHOLD: Final[float] = 0.83
+BODY_THRESHOLD: Final[float] = 0.72
 #: The same for kinesthetic (NAO joint-angle) demonstrations.
-ARM_THRESHOLD: Final[float] = 0.8
+ARM_THRESHOLD: Final[float] = 1.51
 #: Fraction of the shorter demonstration that may be left unmatched at either end
 #: (psi-relaxed DTW): where a person says "start" and "stop" within the movement is
 #: arbitrary.
@@ -137,9 +139,9 @@ def dissimilarity(
     psi = int(PSI * min(x.shape[0], y.shape[0]))
     path, _ = dtw_path(x, y, psi=psi)
     idx = np.asarray(path, dtype=np.int64)
-    rms = float(np.sqrt(np.mean(np.sum((x[idx[:, 0]] - y[idx[:, 1]]) ** 2, axis=1))))
+    typical = float(np.median(np.linalg.norm(x[idx[:, 0]] - y[idx[:, 1]], axis=1)))
     scale = max(FLOOR, float(np.sqrt(0.5 * (_scale(x) ** 2 + _scale(y) ** 2))))
-    return rms / scale
+    return typical / scale
 
 
 def dissimilarities(
