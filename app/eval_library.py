@@ -291,7 +291,7 @@ def evaluate_library(
                         motion=e.motion,
                         truth=KG_LIBRARY.get(e.motion),
                         kind=kind_of(e.motion),
-                        decision=getattr(c, "decision", "known" if c.movement else "unknown"),
+                        decision=c.decision or "unknown",
                         movement=c.movement,
                         best=c.best,
                         confidence=float(c.confidence),
