@@ -14,6 +14,7 @@ from models.human import (
     ALL_MOVEMENTS,
     ARM_LIMITS,
     ARM_OFFSET,
+    BACKGROUND_MOVEMENTS,
     EXTRA_MOVEMENTS,
     LIBRARY_MOVEMENTS,
     MOVEMENTS,
@@ -69,7 +70,9 @@ def test_movement_names_are_the_contract_ones() -> None:
     )
     assert set(MOVEMENTS) == {*LIBRARY_MOVEMENTS, "still", "random"}
     assert not set(EXTRA_MOVEMENTS) & set(MOVEMENTS)
-    assert ALL_MOVEMENTS == MOVEMENTS + EXTRA_MOVEMENTS
+    assert not set(BACKGROUND_MOVEMENTS) & set(MOVEMENTS + EXTRA_MOVEMENTS)
+    assert ALL_MOVEMENTS == MOVEMENTS + EXTRA_MOVEMENTS + BACKGROUND_MOVEMENTS + ("tpose",)
+    assert len(set(ALL_MOVEMENTS)) == len(ALL_MOVEMENTS)
 
 
 def test_segments_scale_with_height_and_children_have_bigger_heads_shorter_legs() -> None:
@@ -176,9 +179,9 @@ def test_bones_keep_their_length_and_arms_their_limits(movement: str) -> None:
 @pytest.mark.parametrize("movement", ALL_MOVEMENTS)
 def test_motion_is_humanly_possible(movement: str) -> None:
     """No teleporting, even done fast (speed 1.4): noise-free hands move under 6.5 m/s
-    (a boxer's punch reaches about 9), joints turn under 20 rad/s (a fast wave is about
-    8 rad/s at the elbow)."""
-    limit = 9.0 if movement == "punch" else 6.5
+    (9 in ballistic movements: a boxer's punch reaches about 9, a child's throw 8-10),
+    joints turn under 20 rad/s (a fast wave is about 8 rad/s at the elbow)."""
+    limit = 9.0 if movement in ("punch", "throw", "kick", "jump", "jumping_jacks") else 6.5
     for seed in range(6):
         body = BODIES[seed % 2]
         q = step_poses(Step(movement, duration_s=5.0, speed=1.4), body, rng=seed)
@@ -188,9 +191,13 @@ def test_motion_is_humanly_possible(movement: str) -> None:
             assert speed.max() < limit, (movement, side, speed.max())
             o = ARM_OFFSET[side]
             omega = np.abs(np.diff(q[:, o : o + 4], axis=0)) * RATE
-            # the raising plane means nothing with the arm straight down or up (swim flips it)
-            sin_elev = np.sin(q[:, o])
-            omega[np.minimum(sin_elev[1:], sin_elev[:-1]) < 0.2, 1] = 0.0
+            # elevation and raising plane: the upper arm's direction, whose angular
+            # speed is measured directly (the plane angle flips as an arm swings past
+            # hanging straight down, where it means nothing)
+            d, _ = arm_vectors(q[:, o : o + 4], 1.0, 1.0)
+            cos_step = np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0)
+            omega[:, 0] = np.arccos(cos_step) * RATE
+            omega[:, 1] = 0.0
             assert omega.max() < 20.0, (movement, side, omega.max())
 
 
@@ -519,7 +526,7 @@ def test_an_untracked_step_hides_the_user() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "word"),
     [
-        ({"movement": "dance"}, "movement"),
+        ({"movement": "moonwalk"}, "movement"),
         ({"movement": "still", "duration_s": 0.0}, "duration_s"),
         ({"movement": "still", "speed": 10.0}, "speed"),
         ({"movement": "still", "handedness": "both"}, "handedness"),

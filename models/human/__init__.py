@@ -63,9 +63,16 @@ from __future__ import annotations
 
 from models.human.body import Body, body_hip_width
 from models.human.dataset import synthetic_dataset
-from models.human.kinematics import arm_ik, arm_vectors, pose_to_frames, rot_toward
+from models.human.kinematics import (
+    arm_ik,
+    arm_ik_many,
+    arm_vectors,
+    pose_to_frames,
+    rot_toward,
+    rot_toward_many,
+)
 from models.human.moves import step_poses
-from models.human.performance import perform, scenario
+from models.human.performance import LeadIn, perform, scenario
 from models.human.performer import Chunk, Performer
 from models.human.sensor import SensorNoise
 from models.human.signals import min_jerk
@@ -74,10 +81,13 @@ from models.human.vocabulary import (
     ALL_MOVEMENTS,
     ARM_LIMITS,
     ARM_OFFSET,
+    BACKGROUND_MOVEMENTS,
+    BEHAVIOURS,
     EXTRA_MOVEMENTS,
     LIBRARY_MOVEMENTS,
     MOVEMENTS,
     N_POSE,
+    NOT_LIBRARY_MOVEMENTS,
     POSE_FIELDS,
     Handedness,
 )
@@ -86,18 +96,23 @@ __all__ = [
     "ALL_MOVEMENTS",
     "ARM_LIMITS",
     "ARM_OFFSET",
+    "BACKGROUND_MOVEMENTS",
+    "BEHAVIOURS",
     "EXTRA_MOVEMENTS",
     "LIBRARY_MOVEMENTS",
     "MOVEMENTS",
+    "NOT_LIBRARY_MOVEMENTS",
     "N_POSE",
     "POSE_FIELDS",
     "Body",
     "Chunk",
     "Handedness",
+    "LeadIn",
     "Performer",
     "SensorNoise",
     "Step",
     "arm_ik",
+    "arm_ik_many",
     "arm_vectors",
     "body_hip_width",
     "min_jerk",
@@ -105,6 +120,7 @@ __all__ = [
     "pose_to_frames",
     "rest_pose",
     "rot_toward",
+    "rot_toward_many",
     "scenario",
     "step_poses",
     "synthetic_dataset",

@@ -146,6 +146,107 @@ def _unit_rows(v: FloatArray) -> FloatArray:
     return np.asarray(v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12))
 
 
+def _leg_directions(
+    q: FloatArray, side: str, s: float, rp: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Thigh and shin directions and the back-of-thigh normal (each (T, 3), body
+    coordinates) of a free leg, from its lift, spread and knee flexion."""
+    lift, spread = q[:, _P[f"{side}_leg_lift"]], q[:, _P[f"{side}_leg_out"]]
+    shin_pitch = lift - q[:, _P[f"knee_{side}"]]
+    # the leg swung forward/back in its plane, that plane turned out about the
+    # front-back axis: R_z(±spread) applied to sagittal directions (up, back)
+    co, so = np.cos(spread), s * np.sin(spread)
+
+    def turned_out(v_up: FloatArray, v_back: FloatArray) -> FloatArray:
+        v = np.stack([-v_up * so, v_up * co, v_back], -1)
+        return np.asarray(np.einsum("tij,tj->ti", rp, v))
+
+    thigh = turned_out(-np.cos(lift), -np.sin(lift))
+    shin = turned_out(-np.cos(shin_pitch), -np.sin(shin_pitch))
+    back = turned_out(-np.sin(lift), np.cos(lift))
+    return thigh, shin, back
+
+
+def _legs(
+    body: Body, q: FloatArray, pelvis_xz: FloatArray, rp: FloatArray
+) -> tuple[dict[str, FloatArray], dict[str, FloatArray], dict[str, FloatArray]]:
+    """Hips, feet and knees (each side (T, 3), body coordinates) of poses q (T, N_POSE).
+
+    A planted foot (``leg_free`` 0) stands where the person stands, moved by its
+    ``step_*`` fields; a bent knee shortens its leg and lowers that hip, and the knee is
+    placed by two-link inverse kinematics between hip and foot. A free leg
+    (``leg_free`` 1) hangs from its hip, which is held at the height the standing leg
+    gives; thigh (``leg_lift``, ``leg_out``) and shin (bent back by the knee) follow by
+    forward kinematics, the foot never below the floor. In between, hip height, knee
+    and foot are blended, so lifting a foot and putting it down again are smooth.
+    """
+    T = q.shape[0]
+    planted_hip: dict[str, FloatArray] = {}
+    planted_foot: dict[str, FloatArray] = {}
+    free_w: dict[str, FloatArray] = {}
+    for side, s in _SIDES:
+        hip_xz = pelvis_xz + rp @ np.array([s * body.hip_width / 2, 0.0, 0.0])
+        foot = np.array(
+            [
+                s * body.stance_width / 2,
+                body.foot_height,
+                body.foot_back - s * body.foot_stagger / 2,
+            ]
+        )
+        step_fwd, step_out = q[:, _P[f"{side}_step_forward"]], q[:, _P[f"{side}_step_out"]]
+        feet_t: FloatArray = np.repeat(foot[None], T, axis=0)
+        if np.any(step_fwd != 0.0) or np.any(step_out != 0.0):
+            feet_t[:, 0] += s * step_out
+            feet_t[:, 2] -= step_fwd
+        k = q[:, _P[f"knee_{side}"]]
+        leg = np.sqrt(body.thigh**2 + body.shin**2 + 2 * body.thigh * body.shin * np.cos(k))
+        horiz = np.hypot(hip_xz[:, 0] - feet_t[:, 0], hip_xz[:, 2] - feet_t[:, 2])
+        hip = hip_xz.copy()
+        hip[:, 1] = foot[1] + np.sqrt(np.maximum(leg**2 - horiz**2, (0.5 * leg) ** 2))
+        planted_hip[side], planted_foot[side] = hip, feet_t
+        free_w[side] = np.clip(q[:, _P[f"{side}_leg_free"]], 0.0, 1.0)
+    free = any(bool(np.any(w > 0.0)) for w in free_w.values())
+    if free:
+        # the height the standing leg(s) give the hips (both legs off the floor, as
+        # in a tuck jump: where the two would hold them)
+        sup_r = 1.02 - free_w["right"]
+        sup_l = 1.02 - free_w["left"]
+        y_r, y_l = planted_hip["right"][:, 1], planted_hip["left"][:, 1]
+        stand_y = (sup_r * y_r + sup_l * y_l) / (sup_r + sup_l)
+    hips: dict[str, FloatArray] = {}
+    for side, s in _SIDES:
+        hip = planted_hip[side]
+        if free:
+            hip = hip.copy()
+            hip[:, 1] += free_w[side] * (stand_y - hip[:, 1])
+        # the pelvis tilts with a side lean (the hip on the leaning side drops)
+        hip[:, 1] -= s * body.hip_width / 2 * np.sin(0.7 * q[:, _P["lean_right"]])
+        hips[side] = hip
+    feet: dict[str, FloatArray] = {}
+    knees: dict[str, FloatArray] = {}
+    fwd = np.array([0.0, 0.0, -1.0])
+    for side, s in _SIDES:
+        hip, foot_t = hips[side], planted_foot[side]
+        a = hip - foot_t
+        dist = np.linalg.norm(a, axis=1)
+        u = a / dist[:, None]
+        cos_f = (body.shin**2 + dist**2 - body.thigh**2) / (2 * body.shin * dist)
+        ang = np.arccos(np.clip(cos_f, -1.0, 1.0))
+        w_dir = _unit_rows(fwd - (u @ fwd)[:, None] * u)  # knees bend forward
+        knee = foot_t + body.shin * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * w_dir)
+        knee[:, 2] += body.knee_back  # where a Kinect reports the knee (behind the leg line)
+        w = free_w[side]
+        if np.any(w > 0.0):
+            thigh_d, shin_d, back = _leg_directions(q, side, s, rp)
+            knee_free = hip + body.thigh * thigh_d
+            foot_free = knee_free + body.shin * shin_d
+            knee = knee + w[:, None] * (knee_free + body.knee_back * back - knee)
+            foot_t = foot_t + w[:, None] * (foot_free - foot_t)
+            foot_t[:, 1] = np.maximum(foot_t[:, 1], body.foot_height)
+        feet[side], knees[side] = foot_t, knee
+    return hips, feet, knees
+
+
 def pose_to_frames(body: Body, poses: FloatArray) -> FloatArray:
     """Joint positions (T, 15, 3), sensor coordinates, of poses (T, N_POSE)."""
     q = np.asarray(poses, dtype=np.float64)
@@ -159,41 +260,12 @@ def pose_to_frames(body: Body, poses: FloatArray) -> FloatArray:
     # pelvis: follows the sway and half the twist
     rp = _rot_y(q[:, _P["twist_left"]] / 2.0)
     pelvis_xz = np.stack([q[:, _P["shift_right"]], np.zeros(T), -q[:, _P["shift_forward"]]], -1)
-    # legs: feet planted; a bent knee shortens its leg and lowers that hip
-    hips: dict[str, FloatArray] = {}
-    feet: dict[str, FloatArray] = {}
-    for side, s in _SIDES:
-        hip_xz = pelvis_xz + rp @ np.array([s * body.hip_width / 2, 0.0, 0.0])
-        foot = np.array(
-            [
-                s * body.stance_width / 2,
-                body.foot_height,
-                body.foot_back - s * body.foot_stagger / 2,
-            ]
-        )
-        k = q[:, _P[f"knee_{side}"]]
-        leg = np.sqrt(body.thigh**2 + body.shin**2 + 2 * body.thigh * body.shin * np.cos(k))
-        horiz = np.hypot(hip_xz[:, 0] - foot[0], hip_xz[:, 2] - foot[2])
-        hip = hip_xz.copy()
-        hip[:, 1] = foot[1] + np.sqrt(np.maximum(leg**2 - horiz**2, (0.5 * leg) ** 2))
-        # the pelvis tilts with a side lean (the hip on the leaning side drops)
-        hip[:, 1] -= s * body.hip_width / 2 * np.sin(0.7 * q[:, _P["lean_right"]])
-        hips[side], feet[side] = hip, np.broadcast_to(foot, (T, 3))
+    hips, feet, knees = _legs(body, q, pelvis_xz, rp)
     hip_c = 0.5 * (hips["right"] + hips["left"])
     for side in ("right", "left"):
-        hip, foot = hips[side], feet[side]
-        a = hip - foot
-        dist = np.linalg.norm(a, axis=1)
-        u = a / dist[:, None]
-        cos_f = (body.shin**2 + dist**2 - body.thigh**2) / (2 * body.shin * dist)
-        ang = np.arccos(np.clip(cos_f, -1.0, 1.0))
-        fwd = np.array([0.0, 0.0, -1.0])
-        w = _unit_rows(fwd - (u @ fwd)[:, None] * u)  # knees bend forward
-        out[:, INDEX[f"{side}_hip"]] = hip
-        knee = foot + body.shin * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * w)
-        knee[:, 2] += body.knee_back  # where a Kinect reports the knee (behind the leg line)
-        out[:, INDEX[f"{side}_knee"]] = knee
-        out[:, INDEX[f"{side}_foot"]] = foot
+        out[:, INDEX[f"{side}_hip"]] = hips[side]
+        out[:, INDEX[f"{side}_knee"]] = knees[side]
+        out[:, INDEX[f"{side}_foot"]] = feet[side]
 
     def upper(local: Sequence[float] | FloatArray) -> FloatArray:
         loc = np.asarray(local, dtype=np.float64)
@@ -210,6 +282,15 @@ def pose_to_frames(body: Body, poses: FloatArray) -> FloatArray:
     lift_low = (body.stretch * arms_up)[:, None] * np.array([0.0, 1.0, 0.0])
     for side in ("right", "left"):
         out[:, INDEX[f"{side}_hip"]] += lift_low
+    # Bent forward past 12°, a Kinect reports the hips and knees lower and further back
+    # (Kinder-Gator bows of 45–60°: hips 11–28 cm down and 6–18 cm back, knees 7–14 cm
+    # down and 2–13 cm back, the thighs 10–30 % shorter).
+    bend = min_jerk((q[:, _P["lean_forward"]] - 12 * _DEG) / (35 * _DEG))
+    if np.any(bend > 0.0):
+        hb = (body.height_m * bend)[:, None]
+        for side in ("right", "left"):
+            out[:, INDEX[f"{side}_hip"]] += hb * np.array([0.0, -0.13, 0.09])
+            out[:, INDEX[f"{side}_knee"]] += hb * np.array([0.0, -0.07, 0.06])
     hip_c = hip_c + 0.25 * lift_low
     out[:, INDEX["torso"]] = (
         upper([0.0, body.torso_fraction * body.trunk, body.torso_depth]) + 0.75 * lift_low
@@ -217,6 +298,8 @@ def pose_to_frames(body: Body, poses: FloatArray) -> FloatArray:
     neck = upper([0.0, body.trunk, 0.0])
     out[:, INDEX["neck"]] = neck
     rh = rt @ _rot_z(-q[:, _P["head_roll"]]) @ _rot_x(-q[:, _P["head_pitch"]])
+    if np.any(q[:, _P["head_yaw"]] != 0.0):
+        rh = rh @ _rot_y(q[:, _P["head_yaw"]])
     out[:, INDEX["head"]] = neck + rh @ np.array([0.0, body.head_neck, -0.25 * body.head_neck])
     for side, s in _SIDES:
         o = ARM_OFFSET[side]
@@ -224,6 +307,10 @@ def pose_to_frames(body: Body, poses: FloatArray) -> FloatArray:
         lift = body.shrug * min_jerk((q[:, o] - 50 * _DEG) / (110 * _DEG))
         off = np.broadcast_to(body.shoulder_offset(side), (T, 3)).copy()
         off[:, 1] += lift
+        if np.any(q[:, _P["shrug"]] != 0.0):
+            off[:, 1] += q[:, _P["shrug"]]
+        if np.any(q[:, _P[f"{side}_protract"]] != 0.0):
+            off[:, 2] -= q[:, _P[f"{side}_protract"]]  # forward = −back
         off[:, 0] -= s * 0.3 * lift
         shoulder = upper(off)
         out[:, INDEX[f"{side}_shoulder"]] = shoulder
@@ -249,3 +336,59 @@ def _place(body: Body, pts: FloatArray) -> FloatArray:
     # sensor axes in world coordinates (pitched up by the tilt): rows x_s, y_s, z_s
     axes = np.array([[1.0, 0.0, 0.0], [0.0, ct, -st], [0.0, st, ct]])
     return np.asarray(world @ axes.T)
+
+
+def arm_ik_many(
+    targets: FloatArray,
+    upper_arm: float,
+    forearm: float,
+    *,
+    elbow_dir: Sequence[float] | FloatArray = (1.0, -1.0, 0.0),
+    plane_hint: float = 0.0,
+    rot_hint: float = 0.0,
+) -> FloatArray:
+    """:func:`arm_ik` for many hand targets at once: ``targets`` (T, 3) relative to the
+    shoulder, arm-local (lateral, up, forward), m; ``elbow_dir`` (3,) or (T, 3).
+    Returns angles (T, 4) = elev, plane, rot, elbow."""
+    p = np.asarray(targets, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"targets must have shape (T, 3), got {p.shape}")
+    if not np.isfinite(p).all():
+        raise ValueError("targets must be finite")
+    T = len(p)
+    hint = np.broadcast_to(np.asarray(elbow_dir, dtype=np.float64), (T, 3))
+    l1, l2 = float(upper_arm), float(forearm)
+    dist = np.linalg.norm(p, axis=1)
+    u = np.where(dist[:, None] > 1e-9, p / np.maximum(dist, 1e-12)[:, None], [0.0, -1.0, 0.0])
+    dist = np.clip(dist, abs(l1 - l2) + 1e-4, l1 + l2 - 1e-6)
+    cos_int = (l1 * l1 + l2 * l2 - dist * dist) / (2 * l1 * l2)
+    beta = math.pi - np.arccos(np.clip(cos_int, -1.0, 1.0))
+    cos_g = (l1 * l1 + dist * dist - l2 * l2) / (2 * l1 * dist)
+    gamma = np.arccos(np.clip(cos_g, -1.0, 1.0))
+    w = hint - np.sum(hint * u, axis=1)[:, None] * u
+    bad = np.linalg.norm(w, axis=1) < 1e-6
+    if bad.any():  # the hint is along the shoulder–hand line
+        alt = np.where(np.abs(u[:, 1:2]) < 0.9, [[0.0, -1.0, 0.0]], [[1.0, 0.0, 0.0]])
+        w_alt = alt - np.sum(alt * u, axis=1)[:, None] * u
+        w = np.where(bad[:, None], w_alt, w)
+    w = _unit_rows(w)
+    d = _unit_rows(np.cos(gamma)[:, None] * u + np.sin(gamma)[:, None] * w)
+    elev = np.arccos(np.clip(-d[:, 1], -1.0, 1.0))
+    plane = np.where(np.sin(elev) > 1e-6, np.arctan2(d[:, 2], d[:, 0]), plane_hint)
+    e = (u * dist[:, None] - l1 * d) / l2
+    _, n_ref, m = _arm_frames(elev, plane)
+    sb = np.sin(beta)
+    n = (e - np.cos(beta)[:, None] * d) / np.maximum(sb, 1e-12)[:, None]
+    rot = np.where(
+        sb > 1e-6, np.arctan2(np.sum(n * m, axis=1), np.sum(n * n_ref, axis=1)), rot_hint
+    )
+    return np.stack([elev, plane, rot, beta], -1)
+
+
+def rot_toward_many(elev: FloatArray, plane: FloatArray, direction: FloatArray) -> FloatArray:
+    """:func:`rot_toward` for arrays: ``elev``, ``plane`` (T,), ``direction`` (3,) or
+    (T, 3) arm-local; returns ψ (T,)."""
+    e = np.asarray(elev, dtype=np.float64)
+    v = np.broadcast_to(np.asarray(direction, dtype=np.float64), (len(e), 3))
+    _, n_ref, m = _arm_frames(e, np.asarray(plane, dtype=np.float64))
+    return np.asarray(np.arctan2(np.sum(v * m, axis=1), np.sum(v * n_ref, axis=1)))

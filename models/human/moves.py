@@ -10,6 +10,33 @@ import numpy as np
 
 from models.body import FloatArray
 from models.human.body import Body
+from models.human.moves_body import (
+    _mv_bow,
+    _mv_climb_ladder,
+    _mv_dance,
+    _mv_jump,
+    _mv_jumping_jacks,
+    _mv_kick,
+    _mv_leg_lift_side,
+    _mv_look_around,
+    _mv_lunge,
+    _mv_march,
+    _mv_run_in_place,
+    _mv_touch_toes,
+    _mv_tpose,
+)
+from models.human.moves_gestures import (
+    _mv_beckon,
+    _mv_draw,
+    _mv_hands_on_head,
+    _mv_point,
+    _mv_push_button,
+    _mv_scratch_head,
+    _mv_shrug,
+    _mv_stop,
+    _mv_swipe,
+    _mv_throw,
+)
 from models.human.moves_library import (
     _mv_airplane,
     _mv_bolt,
@@ -39,6 +66,29 @@ _MOVES: Final[dict[str, Callable[[_Ctx], FloatArray]]] = {
     "punch": _mv_punch,
     "arm_circles": _mv_arm_circles,
     "swim": _mv_swim,
+    "kick": _mv_kick,
+    "leg_lift_side": _mv_leg_lift_side,
+    "march": _mv_march,
+    "run_in_place": _mv_run_in_place,
+    "jump": _mv_jump,
+    "jumping_jacks": _mv_jumping_jacks,
+    "bow": _mv_bow,
+    "touch_toes": _mv_touch_toes,
+    "lunge": _mv_lunge,
+    "point": _mv_point,
+    "stop": _mv_stop,
+    "push_button": _mv_push_button,
+    "throw": _mv_throw,
+    "draw": _mv_draw,
+    "swipe": _mv_swipe,
+    "climb_ladder": _mv_climb_ladder,
+    "beckon": _mv_beckon,
+    "hands_on_head": _mv_hands_on_head,
+    "scratch_head": _mv_scratch_head,
+    "shrug": _mv_shrug,
+    "look_around": _mv_look_around,
+    "dance": _mv_dance,
+    "tpose": _mv_tpose,
 }
 
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import Final, Literal
 
 import numpy as np
 
@@ -12,6 +14,12 @@ from models.human.performer import Performer
 from models.human.sensor import SensorNoise
 from models.human.steps import Step
 from models.human.vocabulary import Handedness
+
+#: What a window may start with before the movement (see :func:`perform`).
+LeadIn = Literal["tpose", "random"]
+#: Time (s) a person takes to raise the arms into the T-pose (reaction and reach of
+#: the ``tpose`` script at speed 1 stay under this).
+_TPOSE_REACH_S: Final[float] = 2.4
 
 
 def _as_rng(rng: np.random.Generator | int | None) -> np.random.Generator:
@@ -68,9 +76,17 @@ def perform(
     dropout: float = 0.0,
     lost_tracking: float = 0.0,
     rng: np.random.Generator | int | None = 0,
+    lead_in: LeadIn | None = None,
+    lead_in_s: float = 1.0,
 ) -> tuple[FloatArray, FloatArray]:
     """One person doing ``movement`` for ``duration_s``, as when asked to: starting from
     rest, a reaction delay, the movement, back to rest (``settle``).
+
+    ``lead_in`` prepends ``lead_in_s`` seconds of something else (the window then lasts
+    ``lead_in_s + duration_s``): ``"tpose"``, the arms held straight out to the sides
+    from the first frame (the start signal of the Kinder-Gator recordings), dropped as
+    the movement begins; ``"random"``, free arm motion from rest (whatever the child was
+    doing before), the movement starting from where it ended.
 
     Returns ``(times (T,), frames (T, 15, 3))`` float64 (T = round(duration·rate)), NaN
     for dropped joints. ``jitter_m``/``drift_m``/``dropout``/``lost_tracking``: see
@@ -89,8 +105,26 @@ def perform(
         settle=settle,
         style=style,
     )
-    return scenario(
-        [step],
+    if lead_in is None:
+        return scenario(
+            [step],
+            body,
+            rate_hz=rate_hz,
+            jitter_m=jitter_m,
+            drift_m=drift_m,
+            dropout=dropout,
+            lost_tracking=lost_tracking,
+            rng=rng,
+        )
+    if lead_in not in ("tpose", "random"):
+        raise ValueError(f"lead_in must be 'tpose', 'random' or None, got {lead_in!r}")
+    if not (math.isfinite(lead_in_s) and 0.0 < lead_in_s <= 60.0):
+        raise ValueError(f"lead_in_s must be in (0, 60] s, got {lead_in_s}")
+    # the T-pose is reached before the window starts: cut the raising of the arms
+    cut = _TPOSE_REACH_S if lead_in == "tpose" else 0.0
+    first = Step(lead_in, duration_s=cut + lead_in_s, settle=False)
+    times, frames = scenario(
+        [first, step],
         body,
         rate_hz=rate_hz,
         jitter_m=jitter_m,
@@ -99,5 +133,7 @@ def perform(
         lost_tracking=lost_tracking,
         rng=rng,
     )
+    k = round(cut * rate_hz)
+    return times[k:] - times[k], frames[k:]
 
 
