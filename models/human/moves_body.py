@@ -163,6 +163,8 @@ def _mv_kick(c: _Ctx) -> FloatArray:
             _u(g, 0.08, 0.4) * h * _keys(c.t, [w0, w0 + walk_t], np.array([0.0, 1.0]))[:, 0]
         )
     active = _bump(c.t, starts[0], 0.3 / sp, starts[-1] + k * rep - starts[0] - 0.3 / sp, 0.4 / sp)
+    flail = _deg(10, 35, c) if g.random() < 0.6 else 0.0  # the arms busy keeping balance
+    busy = _bump(c.t, t0, 0.4, max(t1 - t0 - 0.8, 0.0), 0.4)
     for side, size in ((kick, _u(g, 0.3, 0.9)), (stand, -1.0)):
         o = ARM_OFFSET[side]
         if balance:
@@ -174,6 +176,9 @@ def _mv_kick(c: _Ctx) -> FloatArray:
             _blend_arm(
                 c, act, side, _swinging_arm(c, a, _deg(3, 9, c), el, c.rest[o : o + 4]), active
             )
+        if flail > 0.0:
+            for k_ang in (0, 1, 3):
+                act[:, o + k_ang] += busy * _drift(c.t, g, flail, 0.8, 2.5)
     return _finish(c, q, act, ph)
 
 
@@ -226,17 +231,20 @@ def _gait(c: _Ctx, run: bool) -> FloatArray:
         f = _freq(c, 1.0, 2.4, 3.2)  # strides per second (each leg once)
         lift = _deg(10, 60, c) * amp
         knee_extra = _deg(20, 70, c)  # knees bend more: heels toward the bottom
-        arm_size, elbow = _deg(15, 70, c) * amp, _deg(40, 110, c)
-        arm_size = min(arm_size, 7.0 / (2 * math.pi * f))  # arms pump at most ~7 rad/s
-        bounce = _u(g, 0.01, 0.07) * h * amp
+        arm_size, elbow = _deg(30, 85, c) * amp, _deg(40, 110, c)
+        # the hands pump at most ~3 m/s (a child's short arms turn faster)
+        arm_size = min(arm_size, 3.0 / (2 * math.pi * f * b.arm_length))
+        if g.random() < 0.25:  # the arms hardly pumping
+            arm_size *= _u(g, 0.0, 0.3)
+        bounce = _u(g, 0.01, 0.09) * h * amp
     else:
-        f = _freq(c, 0.5, 1.5, 2.0)
+        f = _freq(c, 0.5, 1.6, 2.2)
         lift = _deg(5, 60, c) * amp
         knee_extra = _deg(0, 25, c)
         arm_size = _deg(0, 35, c) * amp if g.random() < 0.7 else 0.0
         arm_size = min(arm_size, 6.0 / (2 * math.pi * f))
         elbow = _deg(5, 40, c)
-        bounce = _u(g, 0.0, 0.04) * h * amp
+        bounce = 0.0  # walking: one foot always on the floor
     phase, env = _cycles(c.t, f, t0, t1, 0.6 / f)
     sway = _u(g, 0.005, 0.025) * h
     for side, s in _SIDES:
@@ -251,6 +259,10 @@ def _gait(c: _Ctx, run: bool) -> FloatArray:
         for side, s in _SIDES:
             act[:, _P[f"{side}_step_forward"]] += _u(g, 0.02, 0.12) * h * s * np.cos(phase) * env
     act[:, _P["rise"]] += bounce * np.abs(np.sin(phase)) * env
+    # the standing knee gives a little at each step: the hips bob
+    give = _deg(0, 20, c) * amp
+    for side, s in _SIDES:
+        act[:, _P[f"knee_{side}"]] += give * np.maximum(-s * np.sin(phase), 0.0) * env
     act[:, _P["lean_forward"]] += (_deg(0, 10, c) if run else _deg(-3, 5, c)) * env
     act[:, _P["twist_left"]] += _deg(0, 8, c) * np.sin(phase) * env
     for side, s in _SIDES:
@@ -259,7 +271,7 @@ def _gait(c: _Ctx, run: bool) -> FloatArray:
         el = (
             c.rest[o + 3]
             + (elbow - c.rest[o + 3])
-            + (_deg(0, 25, c) * np.sin(phase) * -s if run else 0.0)
+            + (_deg(0, 40, c) * np.sin(phase) * -s if run else 0.0)
         )
         arm = _swinging_arm(c, a, _deg(3, 9, c), np.maximum(el, 0.0), c.rest[o : o + 4])
         act[:, o : o + 4] += env[:, None] * (arm - c.rest[o : o + 4])
@@ -356,11 +368,11 @@ def _mv_jumping_jacks(c: _Ctx) -> FloatArray:
     env = _bump(c.t, start, 0.15, n / f - 0.3, 0.15)
     for side in ("right", "left"):
         act[:, _P[f"{side}_step_out"]] += spread * open_
-        act[:, _P[f"knee_{side}"]] += _deg(15, 60, c) * (1.0 - hop) * env
+        act[:, _P[f"knee_{side}"]] += _deg(15, 70, c) * (1.0 - hop) * env
         o = ARM_OFFSET[side]
         top = np.array([_deg(130, 178, c), _deg(-10, 25, c), _deg(-30, 30, c), _deg(0, 30, c)])
         act[:, o : o + 4] += open_[:, None] * (top - c.rest[o : o + 4])
-    act[:, _P["rise"]] += _u(g, 0.05, 0.2) * h * amp * hop
+    act[:, _P["rise"]] += _u(g, 0.05, 0.24) * h * amp * hop
     return _finish(c, q, act, ph)
 
 
@@ -426,11 +438,11 @@ def _mv_climb_ladder(c: _Ctx) -> FloatArray:
     g, amp = c.rng, _amp(c, 0.4, 1.3)
     q = _base(c, 0.5)
     act = np.zeros_like(q)
-    ph, t0, t1 = _active_span(c, 2.0, 1.5)
-    f = _freq(c, 0.35, 1.0, 1.4)  # rungs per second, per hand
+    ph, t0, t1 = _active_span(c, _drop(c) + 0.4, 0.6)
+    f = _freq(c, 0.35, 1.2, 1.5)  # rungs per second, per hand
     phase, env = _cycles(c.t, f, t0, t1, 0.5 / f)
-    top = _deg(105, 170, c)
-    low = _deg(60, 110, c)
+    top = _deg(80, 170, c)
+    low = _deg(40, 110, c)
     plane = _deg(20, 85, c)
     legs = g.random() < 0.9
     lift = _deg(30, 80, c) * amp
@@ -471,7 +483,8 @@ def _mv_bow(c: _Ctx) -> FloatArray:
     starts, k = _schedule(c, (t0, t1), n, rep, (0.2 / sp, 0.8 / sp))
     depth = _deg(25, 75, c) * amp
     hang = _u(g, 0.0, 1.3)  # how much the arms hang down (0: along the body)
-    knees = _deg(0, 30, c) if g.random() < 0.3 else _deg(0, 10, c)
+    # children often bend their knees as they bow
+    knees = _deg(0, 40, c) if g.random() < (0.6 if h < 1.35 else 0.3) else _deg(0, 10, c)
     for s0 in starts:
         w = _bump(c.t, s0, k * down, k * hold, k * up)
         act[:, _P["lean_forward"]] += depth * w
@@ -541,7 +554,8 @@ def _mv_look_around(c: _Ctx) -> FloatArray:
     act[:, _P["head_yaw"]] += yaw
     act[:, _P["twist_left"]] += 0.5 * yaw
     act[:, _P["turn_left"]] += body_turn * 1.2 * yaw
-    act[:, _P["head_pitch"]] += _drift(c.t, g, 6 * _DEG, 0.1, 0.4)
+    env = _bump(c.t, times[0], times[1] - times[0], times[-2] - times[1], times[-1] - times[-2])
+    act[:, _P["head_pitch"]] += env * _drift(c.t, g, 6 * _DEG, 0.1, 0.4)
     return _finish(c, q, act, ph)
 
 
@@ -552,7 +566,7 @@ def _mv_dance(c: _Ctx) -> FloatArray:
     h = b.height_m
     q = _base(c, 0.5)
     act = np.zeros_like(q)
-    ph, t0, t1 = _active_span(c, 1.5, 1.2)
+    ph, t0, t1 = _active_span(c, _drop(c) + 0.4, 2.5)  # the arms may be up at the end
     beat = _freq(c, 1.3, 2.5, 3.2)  # beats per second
     phase, env = _cycles(c.t, beat / 2.0, t0, t1, 0.4)
     bounce = _deg(4, 20, c) * amp
@@ -584,6 +598,10 @@ def _mv_dance(c: _Ctx) -> FloatArray:
         )
         keys[0] = c.rest[o : o + 4]
         keys[-1] = c.rest[o : o + 4]
+        # from key to key at most ~8 rad/s at the peak of each minimum-jerk move
+        step = 8.0 * every / 1.875
+        for i in range(1, len(keys)):
+            keys[i] = keys[i - 1] + np.clip(keys[i] - keys[i - 1], -step, step)
         arm = _keys(c.t, times, keys)
         act[:, o : o + 4] += arm - c.rest[o : o + 4]
     return _finish(c, q, act, ph)

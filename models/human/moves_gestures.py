@@ -119,6 +119,7 @@ def _mv_stop(c: _Ctx) -> FloatArray:
     if not both:
         _free_arm(c, q, c.other)
     _lean_into(c, q, c.dom, 0.5 if both else 1.0)
+    q[:, _P[f"{c.dom}_protract"]] += _u(g, 0.0, 0.03) * b.height_m  # the palm pushed out
     ph, t0, t1 = _path_span(c, first, c.dom)
     act = np.zeros_like(q)
     if g.random() < 0.5:  # the hand pushed forward once or twice with the word
@@ -138,8 +139,11 @@ def _mv_push_button(c: _Ctx) -> FloatArray:
     side = c.dom
     lat = _u(g, -0.3, 0.15) * L
     up = _u(g, -0.4, 0.25) * L
-    near = np.array([lat, up - _u(g, 0.0, 0.15) * L, _u(g, 0.4, 0.75) * L])
     far = np.array([lat + _u(g, -0.05, 0.05) * L, up, min(_u(g, 0.82, 1.0) * amp, 0.995) * L])
+    if g.random() < 0.3:  # the arm held out, each push a small jab from the shoulder
+        near = far - np.array([0.0, 0.0, _u(g, 0.08, 0.2) * L])
+    else:
+        near = np.array([lat, up - _u(g, 0.0, 0.15) * L, _u(g, 0.4, 0.75) * L])
     elbow_dir = [_u(g, 0.3, 1.0), -1.0, _u(g, -0.3, 0.1)]
     near_ang = arm_ik(near, b.upper_arm, b.forearm, elbow_dir=elbow_dir)
     ph, t0, t1 = _path_span(c, near_ang, side)
@@ -193,33 +197,46 @@ def _mv_throw(c: _Ctx) -> FloatArray:
     release = np.array([e_r, p_r, rot_toward(e_r, p_r, [0.0, 0.6, 1.0]), _deg(10, 45, c)])
     e_f, p_f = _deg(25, 90, c), _deg(80, 140, c)
     finish = np.array([e_f, p_f, rot_toward(e_f, p_f, [-0.5, -0.3, 1.0]), _deg(5, 110, c)])
-    kind = g.random()
-    if kind < 0.2:  # a small throw close to the body (a toss)
-        e_c, p_c = _deg(60, 110, c), _deg(-20, 30, c)
-        cocked = np.array([e_c, p_c, rot_toward(e_c, p_c, [0.0, 1.0, -0.3]), _deg(70, 130, c)])
-        e_r, p_r = _deg(50, 100, c), _deg(20, 80, c)
-        release = np.array([e_r, p_r, rot_toward(e_r, p_r, [0.0, 0.5, 1.0]), _deg(30, 80, c)])
-        e_f, p_f = _deg(20, 60, c), _deg(30, 90, c)
-        finish = np.array([e_f, p_f, c.rest[o + 2], _deg(20, 80, c)])
+    twist_scale = 1.0
+    # young children often throw with an immature pattern (the arm chops down in front
+    # of the body from beside the head, the elbow bent, little reach or trunk turn)
+    kind = g.random() * (0.55 if h < 1.3 else 1.0)
+    if kind < 0.2:  # the hand up beside the head, then a chop down close to the body
+        L = b.arm_length
+        elbow_dir = [1.0, -0.5, _u(g, -0.3, 0.3)]
+
+        def at(
+            lat: tuple[float, float], up: tuple[float, float], fwd: tuple[float, float]
+        ) -> FloatArray:
+            tgt = [_u(g, *lat) * L, _u(g, *up) * L, _u(g, *fwd) * L]
+            return arm_ik(tgt, b.upper_arm, b.forearm, elbow_dir=elbow_dir)
+
+        cocked = at((0.0, 0.3), (0.3, 0.8), (-0.2, 0.2))
+        release = at((-0.1, 0.2), (-0.1, 0.4), (0.25, 0.55))
+        finish = at((-0.3, 0.1), (-0.6, -0.2), (0.15, 0.45))
+        twist_scale = 0.3
     elif kind < 0.4:  # underarm: back low, forward and up
         e_c, p_c = _deg(35, 75, c), _deg(-55, -20, c)
         cocked = np.array([e_c, p_c, c.rest[o + 2], _deg(5, 40, c)])
         e_r, p_r = _deg(50, 100, c), _deg(70, 100, c)
         release = np.array([e_r, p_r, c.rest[o + 2], _deg(5, 35, c)])
     rest_arm = c.rest[o : o + 4]
-    # the swing forward: at most ~10 rad/s at the shoulder (peak of a minimum-jerk move)
-    throw_t = max(throw, 1.875 * float(np.max(np.abs(release - cocked))) / 10.0)
-    twist_back = _deg(10, 30, c) * amp * (1.2 if far else 1.0)
-    twist_thru = _deg(5, 25, c) * amp
-    lean = _deg(0, 35, c) * amp
-    guide = g.random() < 0.6  # the other arm points ahead during the wind-up
+    # the swing forward: at most ~8 rad/s at the shoulder (peak of a minimum-jerk move),
+    # the trunk turning and the shoulder coming forward add to the hand's speed
+    throw_t = max(throw, 1.875 * float(np.max(np.abs(release - cocked))) / 8.0)
+    wind_t = max(wind, 1.875 * float(np.max(np.abs(cocked - rest_arm))) / 8.0)
+    twist_back = _deg(10, 30, c) * amp * (1.2 if far else 1.0) * twist_scale
+    twist_thru = _deg(5, 25, c) * amp * twist_scale
+    lean = _deg(0, 45, c) * amp
+    protract = _u(g, 0.0, 0.07) * h * twist_scale  # the shoulder follows the ball
+    guide = twist_scale == 1.0 and g.random() < 0.45  # the other arm points ahead
     e_g, p_g = _deg(30, 90, c), _deg(50, 100, c)
     guide_arm = np.array([e_g, p_g, c.rest[oo + 2], _deg(5, 40, c)])
     step = g.random() < 0.5  # a step forward with the other foot
     side_on = _deg(30, 80, c) if g.random() < 0.3 else 0.0  # standing side-on at first
     q[:, _P["turn_left"]] += sd * side_on
     for s0 in starts:
-        tk = s0 + k * np.cumsum([0.0, wind, throw_t, follow, back])
+        tk = s0 + k * np.cumsum([0.0, wind_t, throw_t, follow, back])
         arm = _keys(c.t, tk, np.array([rest_arm, cocked, release, finish, rest_arm]))
         act[:, o : o + 4] += arm - rest_arm
         if s0 == starts[0]:  # facing the target from the first throw on
@@ -230,8 +247,11 @@ def _mv_throw(c: _Ctx) -> FloatArray:
             sd
             * _keys(c.t, tk, np.array([0.0, -twist_back, twist_thru * 0.5, twist_thru, 0.0]))[:, 0]
         )
+        act[:, _P[f"{side}_protract"]] += (
+            protract * _keys(c.t, tk, np.array([0.0, 0.0, 1.0, 0.8, 0.0]))[:, 0]
+        )
         act[:, _P["lean_forward"]] += _keys(
-            c.t, tk, np.array([0.0, -_deg(0, 12, c), 0.5 * lean, lean, 0.0])
+            c.t, tk, np.array([0.0, -_deg(0, 15, c), 0.5 * lean, lean, 0.0])
         )[:, 0]
         act[:, _P["lean_right"]] += (
             sd * _keys(c.t, tk, np.array([0.0, _deg(0, 10, c), 0.0, -_deg(0, 10, c), 0.0]))[:, 0]
@@ -479,7 +499,7 @@ def _mv_shrug(c: _Ctx) -> FloatArray:
     h = b.height_m
     q = _base(c, 0.6)
     act = np.zeros_like(q)
-    ph, t0, t1 = _active_span(c, 1.2, 1.2)
+    ph, t0, t1 = _active_span(c, _drop(c) + 0.3, 0.4)
     n = 1 if g.random() < 0.7 else 2
     up, hold, down = _u(g, 0.25, 0.5) / sp, _u(g, 0.2, 0.9) / sp, _u(g, 0.3, 0.6) / sp
     starts, k = _schedule(c, (t0, t1), n, up + hold + down, (0.1 / sp, 0.5 / sp))
