@@ -396,7 +396,9 @@ def test_a_free_lead_in_and_the_dataset_option() -> None:
     _, plain = perform("bow", ADULT, duration_s=4.0, rng=2)
     _, free = perform("bow", ADULT, duration_s=4.0, rng=2, lead_in="random", lead_in_s=1.0)
     assert len(free) == 150 and len(plain) == 120
-    windows, labels = synthetic_dataset(["jump"], 20, rng=4, lead_in=(1.0, 0.0), duration_s=(3, 5))
+    windows, labels = synthetic_dataset(
+        ["jump"], 20, rng=4, lead_in=(1.0, 0.0), duration_s=(3, 5), dropout=(0.0, 0.0)
+    )
     assert labels == ["jump"] * 20
     for w in windows:
         assert 90 <= len(w) <= 150
@@ -438,15 +440,16 @@ def test_coverage_counts_real_values_inside_the_synthetic_range() -> None:
 
 def test_synthetic_background_movements_cover_real_people(shared_data: Path) -> None:
     """For every movement with a Kinder-Gator counterpart (8 children aged 5–9 and 8
-    adults), the share of real trials whose key statistics fall inside the 5–95 %
+    adults), the share of real trials whose key statistics fall inside the 2–98 %
     range of 40 performances of the generator (synthetic_dataset defaults, windows as
     long as the real trials, the T-pose start of that protocol). Were real and
-    synthetic the same distribution, about 90 % would fall inside. Each movement's key
-    statistics must cover 75 % of the real trials on average, and none less than 50 %
-    (16 real trials against 40 synthetic ones: one statistic's share moves by about
-    ±10 points with the seed). punch and swim (scripts kept as they were) are printed, not
-    checked. Run with -s to see the table (docs/synthetic-vs-real.md has the 2–98 %
-    table of 100 performances)."""
+    synthetic the same distribution, about 93 % would fall inside. Each movement's key
+    statistics must cover three real trials in four on average, and none may miss more
+    than half of them (the scripts as first written fail that, and so does swim today:
+    its hands 6 %). 16 real trials against 40 synthetic ones: one statistic's share
+    moves by about ±10 points with the seed; bench/realism.py measures it on 100
+    (docs/synthetic-vs-real.md). punch and swim (scripts kept as they were) are
+    printed, not checked. Run with -s to see the table."""
     from models.datasets import list_kinder_gator, read_kinder_gator
 
     entries = list_kinder_gator(shared_data / "kinder-gator")
@@ -465,6 +468,6 @@ def test_synthetic_background_movements_cover_real_people(shared_data: Path) -> 
         if movement in ("punch", "swim"):
             continue
         low = {k: cov[k] for k in keys if cov[k] < 0.5}
-        if low or np.mean([cov[k] for k in keys]) < 0.8:
+        if low or np.mean([cov[k] for k in keys]) < 0.75:
             failures.append((movement, {k: round(cov[k], 2) for k in keys}))
     assert not failures, failures

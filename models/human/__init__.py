@@ -4,9 +4,12 @@ The package, one module per part: :mod:`~models.human.vocabulary` (names),
 :mod:`~models.human.body` (the body), :mod:`~models.human.kinematics` (poses to joint
 positions), :mod:`~models.human.signals`, :mod:`~models.human.steps` and the movement
 scripts (:mod:`~models.human.moves_library`, :mod:`~models.human.moves_other`,
-:mod:`~models.human.moves`), :mod:`~models.human.sensor` (the sensor model),
+:mod:`~models.human.moves_body`, :mod:`~models.human.moves_gestures`, with shared pieces
+in :mod:`~models.human.scripting`; :mod:`~models.human.moves`),
+:mod:`~models.human.sensor` (the sensor model),
 :mod:`~models.human.performer` (the streaming user), :mod:`~models.human.performance`
-(whole arrays) and :mod:`~models.human.dataset` (training sets).
+(whole arrays), :mod:`~models.human.dataset` (training sets) and
+:mod:`~models.human.realism` (statistics to compare with real recordings).
 
 The synthetic users of naomi: a standing body whose segment lengths follow its height
 (a 5-year-old of about 1.1 m to an adult of 1.8 m), seen by a Kinect-like sensor, doing
@@ -19,10 +22,12 @@ the sensor's left = the user's right when they face it), NaN for a joint not tra
 
 How motion is made
 ------------------
-Motion is generated in *joint space*, never as hand-drawn point paths. A pose is a vector
+Motion is generated in *joint space* (a hand that must follow a path — drawing in the
+air, swiping, pushing — is put on it by inverse kinematics). A pose is a vector
 of :data:`N_POSE` angles and offsets (:data:`POSE_FIELDS`): where the whole person has
 moved or turned, the knees' flexion, the pelvis sway, the trunk's forward/side lean and
-twist, the head's nod/tilt, and per arm four angles —
+twist, the head's nod/tilt/turn, per leg whether it is off the floor and how it swings or
+where it stepped, shrugged or protracted shoulders, and per arm four angles —
 
 * ``elev`` θ: angle of the upper arm from hanging straight down (0) to straight up (π);
 * ``plane`` φ: the plane it is raised in, 0 = to the side (abduction), π/2 = forward
@@ -32,11 +37,23 @@ twist, the head's nod/tilt, and per arm four angles —
 * ``elbow`` β: elbow flexion, 0 = straight.
 
 Forward kinematics with fixed arm bone lengths turns poses into joint positions
-(:func:`pose_to_frames`), so arms never stretch; the feet stay planted and bent knees
-lower the hips. Poses that must touch the body (hands
+(:func:`pose_to_frames`), so arms never stretch. Planted feet stay where they stand
+(or where a step put them) and bent knees lower the hips; a *free* leg (``leg_free``)
+leaves the floor, hangs from a hip held by the standing leg and swings by its
+``leg_lift`` (hip flexion) and ``leg_out`` (abduction), the transitions blended so that
+no joint jumps. Poses that must touch the body (hands
 on the hips, arms crossed, hands meeting in a clap) are found by analytic inverse
 kinematics (:func:`arm_ik`) and then, like every other key pose, interpolated in joint
 space with minimum-jerk timing.
+
+Besides the library's movements, the generator knows everyday movements children and
+adults make in a movement-game session that the robot does not know
+(:data:`BACKGROUND_MOVEMENTS`, :mod:`~models.human.moves_body`,
+:mod:`~models.human.moves_gestures`: kicks, jumps, bows, throws, drawing in the air,
+"come here"…), for a classifier's background class; :mod:`~models.human.realism`
+compares their statistics with real recordings. A window can start with a lead-in
+(:func:`perform`'s ``lead_in``): the T-pose start signal of the Kinder-Gator protocol or
+free motion.
 
 A performance follows how a person asked to do something behaves: a reaction delay,
 a reach from the current pose, the movement itself (held with small drift, or periodic

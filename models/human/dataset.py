@@ -28,7 +28,7 @@ def synthetic_dataset(
     rate_hz: float = 30.0,
     placement: bool = True,
     lead_in: tuple[float, float] | None = None,
-    tpose_s: tuple[float, float] = (0.2, 1.8),
+    tpose_s: tuple[float, float] = (0.02, 0.8),
     free_s: tuple[float, float] = (0.5, 1.5),
 ) -> tuple[list[FloatArray], list[str]]:
     """Many varied performances for training a classifier: each of ``movements``

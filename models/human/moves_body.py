@@ -355,7 +355,7 @@ def _mv_jumping_jacks(c: _Ctx) -> FloatArray:
     q = _base(c, 0.4)
     act = np.zeros_like(q)
     ph, t0, t1 = _active_span(c, _drop(c) + 0.3, 0.5)
-    f = _freq(c, 0.6, 1.3, 1.5)  # whole jacks per second
+    f = _freq(c, 0.45, 1.2, 1.5)  # whole jacks per second
     n = int(g.choice([1, 2, 2, 3, 4]))
     span = t1 - t0
     n = max(min(n, math.floor(span * f)), 1)

@@ -70,6 +70,11 @@ def _active_span(
     left for the movement itself between the reach and the return."""
     ph = _phases(c, reach, back)
     delay, rise, fall, tail = ph
+    if min(c.start[ARM_OFFSET["right"]], c.start[ARM_OFFSET["left"]]) > 60 * _DEG:
+        # both arms held up (the T-pose start signal): the person is ready, the arms
+        # come down as the movement begins
+        delay *= 0.3
+        ph = (delay, rise, fall, tail)
     t0 = delay + 0.8 * rise
     t1 = c.step.duration_s - tail - (fall if c.step.settle else 0.0)
     return ph, t0, max(t1, t0 + 0.3)
@@ -97,7 +102,7 @@ def _drop(c: _Ctx) -> float:
     """The reach (rad, for :func:`_active_span`) of arms coming down from the step's
     start to rest: they fall faster than they rise (Kinder-Gator: arms held out drop
     in 0.1–1.1 s, median 0.3 s)."""
-    return 0.45 * _arm_travel(c.rest, c.start)
+    return 0.7 * _arm_travel(c.rest, c.start)
 
 
 def _amp(c: _Ctx, lo: float = 0.3, hi: float = 1.3) -> float:
