@@ -471,3 +471,24 @@ def test_synthetic_background_movements_cover_real_people(shared_data: Path) -> 
         if low or np.mean([cov[k] for k in keys]) < 0.75:
             failures.append((movement, {k: round(cov[k], 2) for k in keys}))
     assert not failures, failures
+
+
+def test_style_knobs_speed_amplitude_and_settle_are_respected() -> None:
+    def poses(movement: str, **kw: object) -> np.ndarray:
+        return step_poses(Step(movement, 8.0, style=3, **kw), ADULT)  # type: ignore[arg-type]
+
+    # faster: more knee lifts in the same time
+    def lifts(q: np.ndarray) -> int:
+        up = q[:, P["right_leg_free"]] > 0.5
+        return int(np.sum(up[1:] & ~up[:-1]))
+
+    assert lifts(poses("march", speed=1.6)) > lifts(poses("march", speed=0.7))
+    # bigger: a higher jump, a higher kick
+    for movement, field in (("jump", "rise"), ("kick", "right_leg_lift")):
+        small = poses(movement, amplitude=0.5)[:, P[field]].max()
+        big = poses(movement, amplitude=1.2)[:, P[field]].max()
+        assert big > 1.3 * small, movement
+    # without settling the pose is kept at the end
+    for movement in ("point", "hands_on_head", "stop"):
+        kept = poses(movement, settle=False)
+        assert np.abs(kept[-1] - rest_pose()).max() > 0.3, movement
