@@ -240,10 +240,12 @@ def test_goodbye_waves_one_raised_hand_at_a_human_tempo(handedness: Handedness) 
         hand, low = jt(c, f"{handedness}_hand"), jt(c, f"{other}_hand")
         assert np.mean(hand[:, 1] > jt(c, f"{handedness}_shoulder")[:, 1]) > 0.9
         assert np.all(low[:, 1] < jt(c, "torso")[:, 1])
-        # the hand goes back and forth: side to side or toward the sensor
+        # the hand goes back and forth: side to side or toward the sensor, from a big
+        # whole-arm wave about once a second (most children on Kinder-Gator) to a quick
+        # wave of the forearm
         axis = int(np.argmax(np.ptp(hand[:, [0, 2]], axis=0))) * 2
         f0 = _dominant_frequency(hand[:, axis])
-        assert 1.0 <= f0 <= 3.5, (seed, f0)
+        assert 0.5 <= f0 <= 3.5, (seed, f0)
 
 
 def test_clapping_brings_the_hands_together_again_and_again() -> None:

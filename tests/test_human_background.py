@@ -62,15 +62,13 @@ def clean(movement: str, seed: int, body: Body = ADULT, **kw: object) -> np.ndar
 
 
 #: SHA-256 (first 16 hex digits) of ``perform(m, rng=0)`` rounded to float32, made by
-#: the generator before the legs, background movements and lead-ins were added.
+#: the generator before the legs, background movements and lead-ins were added. The
+#: four library movements compared with real people (goodbye, raise_arms,
+#: hands_on_hips, airplane) were re-calibrated afterwards on purpose and are left out.
 BEFORE: dict[str, str] = {
-    "goodbye": "fb3dc2f113d31698",
     "clapping": "87d107140f3e5bbe",
-    "raise_arms": "fdccc59ea7d308e1",
     "bolt": "2abe0960544a756a",
     "crossed_arms": "1b55bebc48784302",
-    "hands_on_hips": "67e2d4cbc96d8260",
-    "airplane": "db4a291654290141",
     "calibration_pose": "15f80bfdfa4048c2",
     "still": "59e0ad3fbe542c11",
     "random": "bc054b427ea17d0e",
@@ -88,11 +86,12 @@ def test_the_existing_movements_are_generated_exactly_as_before() -> None:
     """The new pose entries at 0 leave every joint where it was: same frames for the
     same seeds (float32-rounded, so that last-bit differences of a CPU's sin/cos do not
     matter; any real change moves joints by far more)."""
-    assert set(BEFORE) == set(MOVEMENTS + EXTRA_MOVEMENTS)
+    recalibrated = {"goodbye", "raise_arms", "hands_on_hips", "airplane"}
+    assert set(BEFORE) == set(MOVEMENTS + EXTRA_MOVEMENTS) - recalibrated
     got = {m: _digest(perform(m, rng=0)[1]) for m in BEFORE}
     assert got == BEFORE
-    windows, _ = synthetic_dataset(["goodbye", "airplane", "punch", "random"], 2, rng=3)
-    assert _digest(*windows) == "0ad3ec3fe6fe6948"  # no lead-in by default
+    windows, _ = synthetic_dataset(["clapping", "bolt", "punch", "random"], 2, rng=3)
+    assert _digest(*windows) == "d40bd788ab0819df"  # no lead-in by default
 
 
 def test_the_pose_vector_keeps_its_old_entries_in_place() -> None:

@@ -32,6 +32,8 @@ def _mv_still(c: _Ctx) -> FloatArray:
 def _mv_goodbye(c: _Ctx) -> FloatArray:
     g, amp, sp = c.rng, c.step.amplitude, c.step.speed
     q = _base(c)
+    if g.random() < 0.35:
+        return _big_wave(c, q)
     if g.random() < 0.5:
         # forearm upright, the elbow bent to make up for the upper arm's elevation
         elev = _u(g, 55, 135) * _DEG
@@ -46,7 +48,7 @@ def _mv_goodbye(c: _Ctx) -> FloatArray:
     center = _scaled(
         c.rest[ARM_OFFSET[c.dom] : ARM_OFFSET[c.dom] + 4], np.array([elev, plane, rot, beta]), amp
     )
-    f = min(_u(g, 1.5, 3.0) * sp, 4.0)
+    f = min(_u(g, 1.0, 3.0) * sp, 4.0)
     ph = 2 * math.pi * f * c.t
     w_elbow, w_rot, w_plane = g.dirichlet([2.0, 2.0, 1.0])
     swing = _u(g, 20, 40) * _DEG * amp  # half-amplitude of the forearm's swing
@@ -62,6 +64,33 @@ def _mv_goodbye(c: _Ctx) -> FloatArray:
     q[:, _P["lean_right"]] += side_sign * _u(g, 0, 5) * _DEG  # lean away from the arm
     osc[:, _P["lean_right"]] = _u(g, 0, 1.0) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
     osc[:, _P["twist_left"]] = _u(g, 0, 1.5) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
+    return _compose(c, q, osc)
+
+
+def _big_wave(c: _Ctx, q: FloatArray) -> FloatArray:
+    """Goodbye with the whole arm: raised overhead, nearly straight, swinging side to
+    side like a windscreen wiper at a slow tempo (how most children in the Kinder-Gator
+    recordings wave: big arcs over the head, about once a second)."""
+    g, amp, sp = c.rng, c.step.amplitude, c.step.speed
+    o = ARM_OFFSET[c.dom]
+    elev = _u(g, 130, 168) * _DEG
+    plane = _u(g, 55, 110) * _DEG  # the swing's centre: up and a little forward
+    beta = _u(g, 5, 35) * _DEG
+    rot = rot_toward(elev, plane, [_u(g, -0.3, 0.3), 1.0, _u(g, -0.2, 0.4)])
+    center = _scaled(c.rest[o : o + 4], np.array([elev, plane, rot, beta]), amp)
+    f = min(_u(g, 0.6, 1.5) * sp, 2.5)
+    ph = 2 * math.pi * f * c.t
+    sweep = _u(g, 30, 65) * _DEG * min(max(amp, 0.3), 1.3)  # half-amplitude of the plane
+    sweep = min(sweep, 8.0 / (2 * math.pi * f))  # the arm turns at most ~8 rad/s
+    _hold_arm(c, q, c.dom, center, 2.5)
+    osc = np.zeros_like(q)
+    osc[:, o + 1] = sweep * np.sin(ph)
+    osc[:, o + 0] = _u(g, 4, 15) * _DEG * amp * np.sin(2 * ph + _u(g, -0.5, 0.5))
+    osc[:, o + 3] = _u(g, 0, 15) * _DEG * amp * np.sin(ph + _u(g, -1.0, 1.0))
+    side_sign = -1.0 if c.dom == "right" else 1.0
+    q[:, _P["lean_right"]] += side_sign * _u(g, 0, 6) * _DEG
+    osc[:, _P["lean_right"]] = _u(g, 0, 3.0) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
+    osc[:, _P["twist_left"]] = _u(g, 0, 4.0) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
     return _compose(c, q, osc)
 
 
@@ -96,7 +125,7 @@ def _mv_clapping(c: _Ctx) -> FloatArray:
 def _mv_raise_arms(c: _Ctx) -> FloatArray:
     g, amp = c.rng, c.step.amplitude
     q = _base(c)
-    elev = _u(g, 135, 178) * _DEG  # straight up to a wide V
+    elev = _u(g, 140, 178) * _DEG  # straight up to a V
     plane = _u(g, -5, 40) * _DEG
     for side in ("right", "left"):
         o = ARM_OFFSET[side]
@@ -105,7 +134,7 @@ def _mv_raise_arms(c: _Ctx) -> FloatArray:
                 elev + _u(g, -6, 6) * _DEG,
                 plane + _u(g, -8, 8) * _DEG,
                 _u(g, -30, 30) * _DEG,
-                _u(g, 0, 22) * _DEG,
+                _u(g, 0, 12) * _DEG,
             ]
         )
         _hold_arm(c, q, side, _scaled(c.rest[o : o + 4], target, amp), 3.0)
@@ -189,13 +218,17 @@ def _mv_hands_on_hips(c: _Ctx) -> FloatArray:
         wave = np.sin(2 * math.pi * f * c.t + _u(g, 0, 2 * math.pi))
     osc = np.zeros_like(q)
     if kind == 1:
-        osc[:, _P["lean_right"]] = _u(g, 12, 35) * _DEG * amp * wave
+        osc[:, _P["lean_right"]] = _u(g, 15, 40) * _DEG * amp * wave
         knees = _u(g, 0, 12) * _DEG * amp
         osc[:, _P["knee_right"]] = knees * np.maximum(wave, 0.0)
         osc[:, _P["knee_left"]] = knees * np.maximum(-wave, 0.0)
         osc[:, _P["shift_right"]] = -_u(g, 0.01, 0.05) * h * amp * wave  # hips the other way
     elif kind == 2:
         osc[:, _P["twist_left"]] = _u(g, 20, 55) * _DEG * amp * wave
+        # a twisting child leans too, over the turning side
+        osc[:, _P["lean_right"]] = _u(g, 0, 15) * _DEG * amp * np.sin(
+            2 * math.pi * f * c.t + _u(g, -1.0, 1.0)
+        )
     return _compose(c, q, osc)
 
 
@@ -210,15 +243,15 @@ def _mv_airplane(c: _Ctx) -> FloatArray:
         o = ARM_OFFSET[side]
         wing = np.array(
             [
-                _u(g, 80, 105) * _DEG,
-                _u(g, -30, 10) * _DEG,
+                _u(g, 75, 102) * _DEG,
+                _u(g, -15, 30) * _DEG,
                 _u(g, -25, 25) * _DEG,
-                _u(g, 0, 25) * _DEG,
+                _u(g, 0, 12) * _DEG,
             ]
         )
         _hold_arm(c, q, side, _scaled(c.rest[o : o + 4], wing, amp), 2.5)
         osc[:, o] = -s * extra * bank
-    osc[:, _P["lean_right"]] = _u(g, 4, 16) * _DEG * amp * bank
+    osc[:, _P["lean_right"]] = _u(g, 5, 22) * _DEG * amp * bank
     knees = _u(g, 0, 12) * _DEG * amp  # the knee on the low side gives
     osc[:, _P["knee_right"]] = knees * np.maximum(bank, 0.0)
     osc[:, _P["knee_left"]] = knees * np.maximum(-bank, 0.0)

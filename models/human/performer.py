@@ -17,6 +17,9 @@ from models.human.moves import step_poses
 from models.human.sensor import (
     _DRIFT_WEIGHT,
     _DROP_WEIGHT_N,
+    CONTACT_LIMBS,
+    CONTACT_M,
+    CONTACT_TRUNK,
     SensorNoise,
     _SensorState,
 )
@@ -226,13 +229,21 @@ class Performer:
             p = nz.lost_tracking / 60.0 / self.rate_hz
             if g.random() < p:
                 self._lose(round(g.uniform(*nz.lost_s) * self.rate_hz))
-        if nz.jitter_m > 0 or nz.speed_jitter > 0:
+        if nz.jitter_m > 0 or nz.speed_jitter > 0 or nz.contact_jitter_m > 0:
             base = nz.jitter_m * self._jitter_weight
             if nz.speed_jitter > 0:
                 prev = st.previous if st.previous is not None else frame
                 speed = np.linalg.norm(frame - prev, axis=1) * self.rate_hz
                 st.previous = frame.copy()
                 base = base + nz.speed_jitter * speed
+            if nz.contact_jitter_m > 0:
+                limbs = frame[list(CONTACT_LIMBS)]
+                trunk = frame[list(CONTACT_TRUNK)]
+                near = (
+                    np.linalg.norm(limbs[:, None] - trunk[None], axis=2).min(axis=1) < CONTACT_M
+                )
+                base = base.copy()
+                base[list(CONTACT_LIMBS)] += nz.contact_jitter_m * near
             sd = base[:, None] * math.sqrt(1 - self._rho**2)
             if math.isinf(nz.tail_df):
                 shock = g.standard_normal((N_JOINTS, 3))

@@ -14,6 +14,11 @@ from models.body import N_JOINTS, FloatArray
 _JITTER_WEIGHT: Final[FloatArray] = np.array(
     [0.35, 0.25, 0.15, 0.3, 0.6, 1.0, 0.3, 0.6, 1.0, 0.3, 0.3, 0.5, 0.3, 0.3, 0.5]
 )
+#: A hand or elbow this close (m) to the torso or a hip joint touches the body.
+CONTACT_M: Final[float] = 0.15
+#: Limb joints (elbows, hands) and the trunk joints they may touch (torso, hips).
+CONTACT_LIMBS: Final[tuple[int, ...]] = (4, 5, 7, 8)
+CONTACT_TRUNK: Final[tuple[int, ...]] = (2, 9, 12)
 #: Relative chance per joint of being dropped (occlusion hits hands, elbows, feet).
 _DROP_WEIGHT: Final[FloatArray] = np.array(
     [0.5, 0.2, 0.1, 0.5, 1.5, 2.2, 0.5, 1.5, 2.2, 0.5, 1.0, 1.6, 0.5, 1.0, 1.6]
@@ -48,6 +53,7 @@ class SensorNoise:
     foot_jitter: float = 0.5
     glitch_rate: float = 0.0
     glitch_m: float = 0.0
+    contact_jitter_m: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.jitter_m) and 0.0 <= self.jitter_m <= 0.2):
@@ -73,6 +79,10 @@ class SensorNoise:
             raise ValueError(f"glitch_rate must be in [0, 10] per s, got {self.glitch_rate}")
         if not (math.isfinite(self.glitch_m) and 0.0 <= self.glitch_m <= 0.5):
             raise ValueError(f"glitch_m must be in [0, 0.5] m, got {self.glitch_m}")
+        if not (math.isfinite(self.contact_jitter_m) and 0.0 <= self.contact_jitter_m <= 0.2):
+            raise ValueError(
+                f"contact_jitter_m must be in [0, 0.2] m, got {self.contact_jitter_m}"
+            )
 
     def jitter_weights(self) -> FloatArray:
         """Relative jitter per joint (15,): the hands 1, the feet ``foot_jitter``."""
@@ -111,9 +121,12 @@ class SensorProfile:
     foot_jitter: float = 0.5
     glitch_rate: tuple[float, float] = (0.0, 0.0)
     glitch_m: float = 0.0
+    contact_jitter_m: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
-        for name in ("jitter_m", "drift_m", "dropout", "speed_jitter", "glitch_rate"):
+        for name in (
+            "jitter_m", "drift_m", "dropout", "speed_jitter", "glitch_rate", "contact_jitter_m"
+        ):
             lo, hi = getattr(self, name)
             if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi):
                 raise ValueError(f"{name} must be a range (lo, hi) with 0 <= lo <= hi")
@@ -127,6 +140,7 @@ class SensorProfile:
                 foot_jitter=self.foot_jitter,
                 glitch_rate=self.glitch_rate[end],
                 glitch_m=self.glitch_m,
+                contact_jitter_m=self.contact_jitter_m[end],
             )
 
     def draw(self, rng: np.random.Generator) -> SensorNoise:
@@ -140,6 +154,7 @@ class SensorProfile:
             foot_jitter=self.foot_jitter,
             glitch_rate=float(rng.uniform(*self.glitch_rate)),
             glitch_m=self.glitch_m,
+            contact_jitter_m=float(rng.uniform(*self.contact_jitter_m)),
         )
 
 
@@ -151,9 +166,10 @@ LEGACY_PROFILE: Final[SensorProfile] = SensorProfile()
 #: 0.1 s smoothing, by speed, and its tails while still; ``docs/results-synthetic.md``):
 #: jitter that grows with a limb's speed, feet as noisy as hands, occasional glitches.
 KINECT_V1: Final[SensorProfile] = SensorProfile(
-    jitter_m=(0.002, 0.010),
+    jitter_m=(0.002, 0.008),
     speed_jitter=(0.01, 0.05),
     foot_jitter=1.0,
     glitch_rate=(0.2, 0.8),
     glitch_m=0.03,
+    contact_jitter_m=(0.008, 0.02),
 )
