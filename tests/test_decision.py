@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models.decision import DecisionRule, choose_thresholds
+from models.recognition.decision import DecisionRule, choose_thresholds
 
 NAMES = ("p_best", "novelty")
 

@@ -64,9 +64,10 @@ def test_classify_returns_label_best_and_confidence(
     windows, labels = test_set
     r = clf.classify(windows[0])
     assert isinstance(r, Recognition)
-    label, best, confidence = r
+    label, best, confidence, decision = r
     assert best == labels[0] and label in (best, None)
     assert 0.0 < confidence <= 1.0
+    assert decision == ("known" if label is not None else "unknown")  # no decision rule
     assert clf.predict(windows[:3]) == [x.label for x in clf.predict_with_confidence(windows[:3])]
 
 

@@ -10,7 +10,7 @@ Usage::
     clf.predict(windows)                  # -> list[str | None]; None = unknown
     clf.predict_proba(windows)            # -> (n, len(clf.classes_))
     clf.member_proba(windows, "svm")      # one member's own posterior
-    label, best, confidence = clf.classify(window)
+    label, best, confidence, decision = clf.classify(window)
     clf.add_class("big_wave", demos)      # incremental: learn a new movement
     arrays = clf.to_arrays()              # dict[str, ndarray], no pickle
     clf2 = MovementClassifier.from_arrays(arrays)
@@ -54,6 +54,12 @@ from numpy.typing import NDArray
 from models.body import FloatArray
 from models.dbmm import DbmmMixture
 from models.features import FEATURES_VERSION, moving_pose_size
+from models.recognition.answer import (
+    best_movement,
+    decision_features,
+    is_background,
+    movement_mask,
+)
 from models.recognition.calibration import (
     HeldOut,
     calibrated_proba,
@@ -61,6 +67,7 @@ from models.recognition.calibration import (
     held_out,
     held_out_folds,
 )
+from models.recognition.decision import DecisionRule
 from models.recognition.extract import Extractor, check_view
 from models.recognition.linalg import softmax
 from models.recognition.members import DbmmMember, as_float, member_proba
@@ -74,6 +81,7 @@ from models.recognition.novelty import (
     calibrate_rule,
     class_scales,
 )
+from models.recognition.personal import PersonalExamples, extend_frames, extend_nearest
 from models.recognition.space import fit_space
 from models.recognition.svm import SvmMember
 from models.recognition.training import (
@@ -85,6 +93,7 @@ from models.recognition.training import (
 from models.recognition.types import (
     Arrays,
     Change,
+    Decision,
     FeatureSpace,
     FitData,
     IntArray,
@@ -95,7 +104,11 @@ from models.recognition.types import (
 )
 
 #: Version of the :meth:`MovementClassifier.to_arrays` layout.
-FORMAT_VERSION: Final[int] = 6
+FORMAT_VERSION: Final[int] = 7
+#: A taught movement drops a background class whose posterior takes at least this
+#: share of its demonstrations' (on average), or that is the best class of at least
+#: half of them: the movement was among the things the recogniser knew were not its own.
+DROP_BACKGROUND_SHARE: Final[float] = 0.3
 
 _SPACE_ARRAYS: Final[tuple[str, ...]] = ("mean", "inv", "emb_proj", "emb_offset", "pca_var")
 
@@ -270,10 +283,19 @@ class MovementClassifier:
         self.mp_codebook = int(mp_codebook)
         self.mp_novelty = bool(mp_novelty)
         self.classes_: list[str] = []
+        #: Turns decision features into known / ask / unknown with a calibrated
+        #: confidence (:mod:`models.recognition.decision`); None: the unknown rule
+        #: alone answers known or unknown, with the posterior as confidence.
+        self.decision_rule: DecisionRule | None = None
+        #: Background classes the last :meth:`add_class` dropped (the taught movement
+        #: looked like them).
+        self.dropped_background_: list[str] = []
         self._extractor = Extractor(self.rate_hz, self.facing, self.proportions)
         self._uses_frames = any(m.uses_frames for m in self.build_members())
         self._training = TrainingSet()
         self._state: FittedState | None = None
+        self._personal: dict[str, PersonalExamples] = {}
+        self._personal_states: dict[str, FittedState] = {}
 
     # ------------------------------------------------------------------ parameters
 
@@ -391,15 +413,34 @@ class MovementClassifier:
         if not isinstance(name, str) or not name:
             raise ValueError(f"name must be a non-empty string, got {name!r}")
         ws = check_windows(windows, "windows")
+        dropped = self._background_like(ws) if not is_background(name) else []
+        removed = [self._training.remove(b) for b in dropped]
         start = self._training.next_group()
         rng = np.random.default_rng([self.random_state, 1, zlib.crc32(name.encode())])
         n_before = len(self._training)
         self._append(name, ws, np.arange(start, start + len(ws), dtype=np.int64), rng, mirror)
+        self.dropped_background_ = dropped
         if self._state is None or len(self.classes_) < 2:
             self._refit()
         else:
-            self._refit(changed=self._training.X[n_before:], grown={name})
+            self._refit(changed=np.vstack([*removed, self._training.X[n_before:]]), grown={name})
         return self
+
+    def _background_like(self, windows: list[FloatArray]) -> list[str]:
+        """The background classes a movement demonstrated by ``windows`` looks like:
+        each whose posterior takes at least ``DROP_BACKGROUND_SHARE`` of theirs on
+        average, or that is the best class of at least half of them."""
+        if self._state is None or not any(is_background(c) for c in self.classes_):
+            return []
+        posts = np.stack([post for post, _, _ in self._evaluate(windows, None)])
+        best = posts.argmax(axis=1)
+        out = []
+        for j, c in enumerate(self.classes_):
+            if not is_background(c):
+                continue
+            if posts[:, j].mean() >= DROP_BACKGROUND_SHARE or 2 * (best == j).sum() >= len(best):
+                out.append(c)
+        return out
 
     def remove_class(self, name: str) -> MovementClassifier:
         """Forget movement ``name`` and refit incrementally (as :meth:`add_class`).
@@ -412,6 +453,7 @@ class MovementClassifier:
         if name not in self.classes_:
             raise ValueError(f"name {name!r} is not a known class (known: {self.classes_})")
         removed = self._training.remove(name)
+        self._personal = {u: ex.without(name) for u, ex in self._personal.items()}
         if not len(self._training):
             self._state = None
             self.classes_ = []
@@ -440,6 +482,8 @@ class MovementClassifier:
         renamed = [new if c == old else c for c in self.classes_]
         order = np.argsort(np.array(renamed, dtype=str), kind="stable").astype(np.int64)
         self._training.rename(old, new)
+        self._personal = {u: ex.renamed(old, new) for u, ex in self._personal.items()}
+        self._personal_states.clear()
         self._state = dataclasses.replace(
             state,
             members=tuple(m.reorder(order) for m in state.members),
@@ -509,6 +553,7 @@ class MovementClassifier:
                 state = self._fit_incremental(classes, y, k, changed, grown or set())
         self._state = state
         self.classes_ = classes
+        self._personal_states.clear()
 
     def _fit_data(
         self, space: FeatureSpace, Xs: FloatArray, y: IntArray, k: int, rows: IntArray | None
@@ -674,16 +719,21 @@ class MovementClassifier:
 
     def _novelty(
         self, state: FittedState, xs: FloatArray, c: int, doubt: float, frame_dist: float
-    ) -> float:
+    ) -> tuple[float, FloatArray]:
         """The unknown rule's score of one window (standardised features ``xs`` (D,),
-        best class ``c``); above 1: unknown."""
+        best movement ``c``; above 1: unknown) and its raw test values (distance, doubt,
+        density, frame distance)."""
         e = xs @ state.space.emb_proj + state.space.emb_offset
         density = -float(state.nb().log_density(xs[None])[0].max())
         values = np.array([state.nearest.distance(e, c), doubt, density, frame_dist])
-        return state.novelty.novelty(self.method, values)
+        return state.novelty.novelty(self.method, values), values
 
-    def _evaluate(self, windows: object) -> list[tuple[FloatArray, float]]:
-        state = self._fitted()
+    def _evaluate(
+        self, windows: object, user: str | None
+    ) -> list[tuple[FloatArray, float, FloatArray]]:
+        """Per window: posterior (K,), novelty and decision features."""
+        state = self._state_for(user)
+        mask = movement_mask(self.classes_)
         ws = check_windows(windows, "windows")
         out = []
         for i, w in enumerate(ws):
@@ -691,12 +741,41 @@ class MovementClassifier:
                 post, xs, doubt, frame_dist = self._window_proba(state, w)
             except ValueError as err:
                 raise ValueError(f"windows[{i}]: {err}") from err
-            out.append((post, self._novelty(state, xs, int(np.argmax(post)), doubt, frame_dist)))
+            c = best_movement(post, mask)
+            nov, values = self._novelty(state, xs, c, doubt, frame_dist)
+            feats = decision_features(
+                post,
+                mask,
+                distance=float(values[0]),
+                doubt=float(values[1]),
+                density=float(values[2]),
+                frame=float(values[3]),
+            )
+            out.append((post, nov, feats))
         return out
 
-    def predict_proba(self, windows: Sequence[FloatArray]) -> FloatArray:
-        """Posterior (n, len(classes_)) of the method for each window (rows sum to 1)."""
-        return np.stack([post for post, _ in self._evaluate(windows)])
+    def predict_proba(
+        self, windows: Sequence[FloatArray], user: str | None = None
+    ) -> FloatArray:
+        """Posterior (n, len(classes_)) of the method for each window (rows sum to 1;
+        background classes included), with ``user``'s own examples if given."""
+        return np.stack([post for post, _, _ in self._evaluate(windows, user)])
+
+    def background_proba(
+        self, windows: Sequence[FloatArray], user: str | None = None
+    ) -> FloatArray:
+        """Posterior mass (n,) of the background classes: how much each window looks
+        like the movements the classifier knows are not its own."""
+        mask = movement_mask(self.classes_)
+        evaluated = self._evaluate(windows, user)
+        return np.array([float(post[mask == 0].sum()) for post, _, _ in evaluated])
+
+    def decision_features(
+        self, windows: Sequence[FloatArray], user: str | None = None
+    ) -> FloatArray:
+        """The decision features (n, len(DECISION_FEATURES)) of each window
+        (:mod:`models.recognition.answer`), what :attr:`decision_rule` answers from."""
+        return np.stack([f for _, _, f in self._evaluate(windows, user)])
 
     def member_proba(self, windows: Sequence[FloatArray], member: str) -> FloatArray:
         """Full-window posterior (n, len(classes_)) of one DBMM member.
@@ -725,10 +804,10 @@ class MovementClassifier:
                 raise ValueError(f"windows[{i}]: {err}") from err
         return np.stack(out)
 
-    def novelty(self, windows: Sequence[FloatArray]) -> FloatArray:
+    def novelty(self, windows: Sequence[FloatArray], user: str | None = None) -> FloatArray:
         """Novelty (n,) of each window: its largest normalised unknown test minus the
         threshold, plus 1 (:mod:`models.recognition.novelty`); above 1: unknown."""
-        return np.array([nov for _, nov in self._evaluate(windows)])
+        return np.array([nov for _, nov, _ in self._evaluate(windows, user)])
 
     @property
     def thresholds_(self) -> dict[str, float]:
@@ -744,22 +823,108 @@ class MovementClassifier:
         from the held-out entropies."""
         return np.asarray(self._fitted().mixture.weights).copy()
 
-    def predict_with_confidence(self, windows: Sequence[FloatArray]) -> list[Recognition]:
-        """One :class:`Recognition` (label or None, best class, confidence) per window."""
+    @property
+    def movements_(self) -> list[str]:
+        """The classes that are movements (not background classes), sorted."""
+        return [c for c in self.classes_ if not is_background(c)]
+
+    def predict_with_confidence(
+        self, windows: Sequence[FloatArray], user: str | None = None
+    ) -> list[Recognition]:
+        """One :class:`Recognition` per window, with ``user``'s own examples if given.
+
+        With a :attr:`decision_rule`, the rule answers known / ask / unknown with the
+        probability that the answer is right; without one, the unknown rule answers
+        known (a movement, not a background class, is the most probable class and the
+        window is not novel) or unknown, with the posterior of the best movement."""
+        mask = movement_mask(self.classes_)
+        evaluated = self._evaluate(windows, user)
+        answers: list[tuple[Decision, float]]
+        if self.decision_rule is not None:
+            answers = self.decision_rule.decide(np.stack([f for _, _, f in evaluated]))
+        else:
+            answers = []
+            for post, nov, _ in evaluated:
+                c = best_movement(post, mask)
+                known = nov <= 1.0 and int(np.argmax(post)) == c
+                answers.append(("known" if known else "unknown", float(post[c])))
         out = []
-        for post, nov in self._evaluate(windows):
-            c = int(np.argmax(post))
-            best = str(self.classes_[c])
-            out.append(Recognition(None if nov > 1.0 else best, best, float(post[c])))
+        for (post, _, _), (decision, confidence) in zip(evaluated, answers, strict=True):
+            best = str(self.classes_[best_movement(post, mask)])
+            label = best if decision == "known" else None
+            out.append(Recognition(label, best, float(confidence), decision))
         return out
 
-    def classify(self, window: FloatArray) -> Recognition:
-        """The answer for one window (T, 15, 3): (label or None, best class, confidence)."""
-        return self.predict_with_confidence([window])[0]
+    def classify(self, window: FloatArray, user: str | None = None) -> Recognition:
+        """The answer for one window (T, 15, 3), with ``user``'s own examples if given:
+        (label or None, best movement, confidence, decision)."""
+        return self.predict_with_confidence([window], user)[0]
 
-    def predict(self, windows: Sequence[FloatArray]) -> list[str | None]:
-        """A class name per window, or None for a movement it was never taught."""
-        return [r.label for r in self.predict_with_confidence(windows)]
+    def predict(
+        self, windows: Sequence[FloatArray], user: str | None = None
+    ) -> list[str | None]:
+        """A movement name per window, or None when it is not answered by name."""
+        return [r.label for r in self.predict_with_confidence(windows, user)]
+
+    # ------------------------------------------------------------------ one user
+
+    def adapt(self, name: str, window: FloatArray, user: str) -> MovementClassifier:
+        """``window`` (T, 15, 3) joins movement ``name`` for ``user``: its frames join
+        the class's Moving Pose frames and its embedding the distance test's rows, for
+        that user's answers only (:mod:`models.recognition.personal`). Nothing is
+        refitted.
+
+        Raises
+        ------
+        ValueError
+            If ``name`` is not a known movement, ``user`` is empty, or the window has
+            no body.
+        """
+        if name not in self.movements_:
+            raise ValueError(f"name {name!r} is not a known movement (known: {self.movements_})")
+        if not isinstance(user, str) or not user:
+            raise ValueError(f"user must be a non-empty string, got {user!r}")
+        state = self._fitted()
+        w = check_windows([window], "window")[0]
+        xs = state.space.standardise(self._extractor.features(w)[None])[0]
+        embedding = xs @ state.space.emb_proj + state.space.emb_offset
+        frames = self._extractor.frames(w) if self._uses_frames else np.empty((0, 0))
+        self._personal[user] = self._personal.get(user, PersonalExamples()).add(
+            name, frames, embedding
+        )
+        self._personal_states.pop(user, None)
+        return self
+
+    def forget_user(self, user: str) -> MovementClassifier:
+        """Drop ``user``'s own examples (no error when there are none)."""
+        self._personal.pop(user, None)
+        self._personal_states.pop(user, None)
+        return self
+
+    def personal_size(self, user: str) -> dict[str, int]:
+        """How many own examples ``user`` has per movement."""
+        ex = self._personal.get(user, PersonalExamples())
+        return {n: ex.names.count(n) for n in sorted(set(ex.names))}
+
+    def _state_for(self, user: str | None) -> FittedState:
+        """The fitted state, with ``user``'s own examples added (cached)."""
+        state = self._fitted()
+        ex = self._personal.get(user) if user else None
+        if ex is None or not len(ex):
+            return state
+        cached = self._personal_states.get(user or "")
+        if cached is not None:
+            return cached
+        idx = np.array([self.classes_.index(n) for n in ex.names], dtype=np.int64)
+        members = tuple(
+            extend_frames(m, list(ex.frames), idx) if isinstance(m, MovingPoseMember) else m
+            for m in state.members
+        )
+        personal = dataclasses.replace(
+            state, members=members, nearest=extend_nearest(state.nearest, list(ex.embeddings), idx)
+        )
+        self._personal_states[user or ""] = personal
+        return personal
 
     def training_size(self) -> dict[str, int]:
         """Training windows per class (sources and their variants)."""
@@ -777,7 +942,9 @@ class MovementClassifier:
             ``classes``; the training set (``X`` float32, ``label``, ``group``,
             ``is_source``, ``mirrored``, ``F`` float32, ``F_row``); the fitted state:
             ``space.*``, one ``<member>.*`` group per member, ``dbmm.weights``,
-            ``nearest.*`` and ``novelty.*``.
+            ``nearest.*`` and ``novelty.*``; ``decision.rule`` (JSON text) when a
+            decision rule is set. A user's own examples (:meth:`adapt`) are not saved:
+            their owner (the application's store) gives them again.
         """
         state = self._fitted()
         out: Arrays = {
@@ -797,6 +964,8 @@ class MovementClassifier:
             out[f"nearest.{key}"] = value
         for key, value in state.novelty.to_arrays().items():
             out[f"novelty.{key}"] = value
+        if self.decision_rule is not None:
+            out["decision.rule"] = np.array(self.decision_rule.to_json())
         return out
 
     @classmethod
@@ -840,6 +1009,8 @@ class MovementClassifier:
                 novelty=NoveltyRule.from_arrays(_prefixed(arrays, "novelty")),
             )
             clf.classes_ = classes
+            if "decision.rule" in arrays:
+                clf.decision_rule = DecisionRule.from_json(str(np.asarray(arrays["decision.rule"])))
         except KeyError as err:
             raise ValueError(
                 f"arrays: missing {err} (not saved by MovementClassifier.to_arrays)"

@@ -21,6 +21,8 @@ Method = Literal["dbmm", "svm", "nb"]
 Member = Literal["svm", "nb", "moving_pose"]
 #: Which classes are also trained on their mirror images.
 MirrorMode = Literal["none", "one_armed", "all"]
+#: The three answers to "do you know this movement?".
+Decision = Literal["known", "ask", "unknown"]
 
 
 class Recognition(NamedTuple):
@@ -29,16 +31,21 @@ class Recognition(NamedTuple):
     Attributes
     ----------
     label : str or None
-        The class, or None when the window is answered unknown.
+        The movement, or None when the window is not answered with a name.
     best : str
-        The most probable class (also when unknown).
+        The most probable movement (also when unknown; never a background class).
     confidence : float
-        The method's posterior of ``best``, in [0, 1].
+        The probability that the answer is right, in [0, 1] (with a decision rule: for
+        ``known``/``ask`` that ``best`` is the movement performed, for ``unknown`` that
+        it is none of the known ones; without one, the method's posterior of ``best``).
+    decision : {"known", "ask", "unknown"}
+        Say the name; ask whether it is ``best``; or answer unknown.
     """
 
     label: str | None
     best: str
     confidence: float
+    decision: Decision = "unknown"
 
 
 @dataclass(frozen=True, eq=False)

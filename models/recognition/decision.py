@@ -2,8 +2,8 @@
 
 A recogniser describes each window by a few *decision features* (how sure its best
 class is, how novel the window looks, how much of it looks like movements it knows are
-not its own: :func:`models.recognition` computes them); :class:`DecisionRule` turns them
-into an answer:
+not its own: :func:`models.recognition.answer.decision_features`);
+:class:`DecisionRule` turns them into an answer:
 
 - ``known`` — say the name and show it — when ``P(right)`` ≥ ``known_at``;
 - ``ask`` — "Is it …?" — when ``ask_at`` ≤ ``P(right)`` < ``known_at``;

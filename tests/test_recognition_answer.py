@@ -1,0 +1,130 @@
+"""What a window's answer is made of: background classes, the decision rule, dropping a
+background class a taught movement looks like, and one user's own examples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from models.human import Body, perform
+from models.recognition import MovementClassifier
+from models.recognition.answer import DECISION_FEATURES, background_label, is_background
+from models.recognition.decision import DecisionRule
+
+MOVES = ("goodbye", "raise_arms", "hands_on_hips")
+OTHERS = ("kick", "point", "punch")
+
+
+def _perf(movement: str, seed: int, height: float = 1.4) -> np.ndarray:
+    g = np.random.default_rng(seed)
+    _, frames = perform(
+        movement,
+        Body.random(g, (height - 0.15, height + 0.15)),
+        duration_s=float(g.uniform(3.5, 5.0)),
+        speed=float(g.uniform(0.8, 1.2)),
+        rng=g,
+    )
+    return frames
+
+
+def _set(moves: tuple[str, ...], n: int, seed: int, background: bool = False) -> tuple[
+    list[np.ndarray], list[str]
+]:
+    windows, labels = [], []
+    for i, m in enumerate(moves):
+        for k in range(n):
+            windows.append(_perf(m, seed + 100 * i + k))
+            labels.append(background_label(m) if background else m)
+    return windows, labels
+
+
+@pytest.fixture(scope="module")
+def clf() -> MovementClassifier:
+    w, lab = _set(MOVES, 6, 0)
+    wb, lb = _set(OTHERS, 5, 1000, background=True)
+    return MovementClassifier("dbmm", random_state=0).fit(w + wb, lab + lb)
+
+
+def test_background_classes_are_never_answered(clf: MovementClassifier) -> None:
+    assert clf.movements_ == sorted(MOVES)
+    assert set(clf.classes_) == set(MOVES) | {background_label(m) for m in OTHERS}
+    windows, _ = _set(OTHERS, 3, 5000)
+    answers = clf.predict_with_confidence(windows)
+    assert all(r.best in MOVES for r in answers)  # the best *movement*, even for a kick
+    assert all(r.label is None for r in answers)
+    # and they look like the background: most of their posterior goes there
+    assert float(np.mean(clf.background_proba(windows))) > 0.5
+    mine, _ = _set(MOVES, 3, 6000)
+    assert float(np.mean(clf.background_proba(mine))) < 0.3
+    assert [r.label for r in clf.predict_with_confidence(mine)].count(None) <= 3
+
+
+def test_decision_features_and_a_rule_that_asks(clf: MovementClassifier) -> None:
+    windows, _ = _set(MOVES, 2, 7000)
+    others, _ = _set(OTHERS, 2, 8000)
+    F = clf.decision_features(windows + others)
+    assert F.shape == (len(windows) + len(others), len(DECISION_FEATURES))
+    assert np.isfinite(F).all()
+    # a rule that asks about everything that is not sure: thresholds at the extremes
+    rule = DecisionRule(
+        DECISION_FEATURES,
+        np.zeros(len(DECISION_FEATURES)),
+        np.ones(len(DECISION_FEATURES)),
+        np.zeros(len(DECISION_FEATURES)),
+        0.0,  # P(right) = 0.5 for every window
+        np.zeros(len(DECISION_FEATURES)),
+        0.0,
+        known_at=0.9,
+        ask_at=0.4,
+    )
+    clf.decision_rule = rule
+    try:
+        answers = clf.predict_with_confidence(windows)
+        assert {r.decision for r in answers} == {"ask"}
+        assert all(r.label is None and abs(r.confidence - 0.5) < 1e-9 for r in answers)
+        again = MovementClassifier.from_arrays(clf.to_arrays())
+        assert again.decision_rule is not None
+        assert {r.decision for r in again.predict_with_confidence(windows)} == {"ask"}
+    finally:
+        clf.decision_rule = None
+
+
+def test_teaching_a_movement_the_background_holds_drops_that_background() -> None:
+    w, lab = _set(MOVES, 5, 100)
+    wb, lb = _set(OTHERS, 5, 1100, background=True)
+    clf = MovementClassifier("dbmm", random_state=0).fit(w + wb, lab + lb)
+    demos = [_perf("punch", 9000 + k) for k in range(3)]
+    clf.add_class("boxing", demos)
+    assert clf.dropped_background_ == [background_label("punch")]
+    assert background_label("punch") not in clf.classes_
+    assert background_label("kick") in clf.classes_  # the others stay
+    later = [_perf("punch", 9100 + k) for k in range(3)]
+    assert [r.best for r in clf.predict_with_confidence(later)].count("boxing") >= 2
+    # a movement unlike any background class drops none
+    clf.add_class("arms_out", [_perf("airplane", 9200 + k) for k in range(3)])
+    assert clf.dropped_background_ == []
+
+
+def test_own_examples_adapt_only_their_user(clf: MovementClassifier) -> None:
+    window = _perf("goodbye", 12345, height=1.1)
+    before = clf.decision_features([window], user="ana")
+    clf.adapt("goodbye", window, user="ana")
+    try:
+        assert clf.personal_size("ana") == {"goodbye": 1}
+        after = clf.decision_features([window], user="ana")
+        # the very window is now a training example for ana: no distance to it
+        i = DECISION_FEATURES.index("distance")
+        assert after[0, i] < before[0, i]
+        # another child is not affected
+        assert np.array_equal(clf.decision_features([window], user="rui"), before)
+        with pytest.raises(ValueError, match="not a known movement"):
+            clf.adapt("~kick", window, user="ana")
+        with pytest.raises(ValueError, match="user"):
+            clf.adapt("goodbye", window, user="")
+    finally:
+        clf.forget_user("ana")
+    assert np.array_equal(clf.decision_features([window], user="ana"), before)
+
+
+def test_is_background() -> None:
+    assert is_background("~kick") and not is_background("kick")
