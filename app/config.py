@@ -195,6 +195,11 @@ class RecognitionSettings(_Strict):
 class LibrarySettings(_Strict):
     builtin: bool = Field(default=True, description="create the default movements on first start")
     cache: str = Field(default="var/library", description="cache of the trained classifier")
+    decision_rule: str = Field(
+        default="",
+        description="the decision rule (known / ask / unknown) to answer with: a file "
+        "written by naomi eval --library --fit-decision ('': the one shipped)",
+    )
 
 
 class AppConfig(_Strict):

@@ -312,6 +312,88 @@ def evaluate_library(
     return report
 
 
+#: The decision rule's targets when it is fitted: at most this share of the tuning
+#: participants' different movements accepted, and of wrong names asserted (each under
+#: the issue's 5 % and 2 %, so that they hold on new people too).
+FIT_MAX_ACCEPT_OTHER: Final[float] = 0.03
+FIT_MAX_WRONG_NAME: Final[float] = 0.01
+
+
+def fit_decision_rule(
+    data: str | Path,
+    out: str | Path,
+    config: str | Path | None = None,
+    overrides: Sequence[str] = (),
+    *,
+    participants: Sequence[str] = tuple(sorted(KG_TUNING_PARTICIPANTS)),
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, object]:
+    """Fit the library's decision rule on the Kinder-Gator trials of ``participants``
+    (the tuning ones by default; related motions left out) and write it to ``out`` as
+    the library reads it (:func:`app.library.load_decision_rule`): the rule, the base
+    classifier key it belongs to, and what it was fitted on. Returns that content."""
+    import datetime
+    import json
+
+    from app.config import load_config
+    from app.library import MovementLibrary
+    from app.store import Store
+    from models.recognition.answer import DECISION_FEATURES
+    from models.recognition.decision import DecisionRule
+
+    wanted = {str(p) for p in participants}
+    entries = [
+        e
+        for e in list_kinder_gator(data)
+        if e.participant in wanted and kind_of(e.motion) != "related"
+    ]
+    if not entries:
+        raise ValueError(f"participants {sorted(wanted)}: no trials in {data}")
+    feats, right, mine, groups = [], [], [], []
+    with tempfile.TemporaryDirectory(prefix="naomi-fit-") as tmp:
+        cfg = load_config(config, [*overrides, f"store.path={Path(tmp) / 'naomi.db'}"])
+        with Store(cfg.resolve(cfg.store.path)) as store:
+            lib = MovementLibrary(cfg, store)
+            lib.setup()
+            key = lib.base_key()
+            for i, e in enumerate(entries):
+                rec = read_kinder_gator(e.path)
+                best, f = lib.describe(rec.frames, rec.times)
+                truth = KG_LIBRARY.get(e.motion)
+                feats.append(f)
+                right.append(truth is not None and best == truth)
+                mine.append(truth is not None)
+                groups.append(e.participant)
+                if progress is not None:
+                    progress(i + 1, len(entries))
+    rule = DecisionRule.fit(
+        np.stack(feats),
+        right,
+        mine,
+        DECISION_FEATURES,
+        groups=groups,
+        max_accept_other=FIT_MAX_ACCEPT_OTHER,
+        max_wrong_name=FIT_MAX_WRONG_NAME,
+    )
+    content: dict[str, object] = {
+        "base_key": key,
+        "fitted_on": {
+            "dataset": "Kinder-Gator (shared copy)",
+            "participants": sorted(wanted),
+            "trials": len(entries),
+            "library_trials": int(sum(mine)),
+            "max_accept_other": FIT_MAX_ACCEPT_OTHER,
+            "max_wrong_name": FIT_MAX_WRONG_NAME,
+            "date": datetime.date.today().isoformat(),
+            "command": "naomi eval --dataset kinder-gator --data PATH --library "
+            "--fit-decision FILE",
+        },
+        "rule": json.loads(rule.to_json()),
+    }
+    Path(out).write_text(json.dumps(content, indent=1) + "\n", encoding="utf-8")
+    return content
+
+
 def format_library_report(report: LibraryReport) -> str:
     """The report as text: per part (tuning, held-out) and group."""
     lines = [

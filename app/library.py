@@ -5,10 +5,19 @@ On first start with an empty store naomi creates the original system's movements
 running its own pipeline: synthetic demonstrations (two bodies — a child and an adult —
 × three repetitions, as in the thesis) → :func:`models.generalize.generalize` →
 signatures in the store (``source="builtin"``). The classifier is trained on many
-synthetic variations of those movements (bodies from a small child to an adult, speeds,
-amplitudes, handedness, sensor noise) plus the demonstrations of every movement learned
-since, and cached (no pickle: the classifier's own array form, keyed by a hash of what
-it was trained on). ``naomi movements reset`` rebuilds it all.
+synthetic people performing those movements (:func:`training_windows`: bodies from a
+small child to an adult, speeds, amplitudes, handedness, lead-ins, the noise of a
+Kinect v1 skeleton) and, as *background*, on the other movements children make in a
+session (kicks, jumps, bows, pointing, drawing in the air…: movements it must know it
+does not know). Movements learned since are added to it incrementally; a child's
+confirmed answers adapt it to that child. :mod:`app.classifier_cache` keeps it on
+disk so that a start takes seconds; ``naomi movements reset`` rebuilds it all.
+
+Its answers are known / ask / unknown by the decision rule of
+``app/data/decision-rule.json`` (:mod:`models.recognition.decision`), calibrated on
+real people (``naomi eval --dataset kinder-gator --library --fit-decision``) for the
+classifier this code builds; when the classifier differs (other settings), the unknown
+rule alone answers known or unknown.
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adapters.messages import MovementInfo
+from app.classifier_cache import ClassifierCache, Taught
 from app.config import AppConfig
 from app.recognition import CLASSIFIER_RATE_HZ, classifier_from_settings
 from app.store import Store, StoredMovement
@@ -47,12 +57,23 @@ BODY_COLUMNS: tuple[str, ...] = tuple(f"{j}.{a}" for j in JOINTS for a in "xyz")
 #: The two demonstrators of each built-in movement (heights in metres) and repetitions.
 DEMO_HEIGHTS: tuple[float, ...] = (1.15, 1.72)
 DEMO_REPS = 3
-#: Synthetic training windows per built-in movement for the classifier.
+#: Synthetic training windows per built-in movement, and per background movement.
 TRAIN_PER_MOVEMENT = 40
+TRAIN_PER_BACKGROUND = 12
+#: Training windows start with the arms out (T-pose) or with free arm motion with these
+#: probabilities (whatever the child did before the question; the Kinder-Gator start
+#: signal), and last this long (seconds, lead-in included).
+TRAIN_LEAD_IN: tuple[float, float] = (0.5, 0.2)
+TRAIN_DURATION_S: tuple[float, float] = (3.5, 9.0)
 #: Seconds the robot gets to reach a reproduction's first pose.
 LEAD_IN_S = 0.8
 #: Bumped when the way the library or its classifier is built changes (invalidates caches).
-LIBRARY_VERSION = 4
+LIBRARY_VERSION = 5
+#: The decision rule calibrated on real people for the classifier this code builds.
+DECISION_RULE_FILE = Path(__file__).with_name("data") / "decision-rule.json"
+#: The user a confirmed answer adapts the classifier to when no child is chosen (for
+#: the rest of the daemon's run only).
+SESSION_USER = "(this session)"
 
 
 # --------------------------------------------------------------------------- body arrays
@@ -174,6 +195,9 @@ class MovementLibrary:
         self._after_lock = threading.Lock()
         #: What :meth:`setup` is doing (the daemon's ``status`` while it starts).
         self.doing = "not started"
+        self._cache = ClassifierCache(cfg.resolve(cfg.library.cache))
+        self._base_key = ""
+        self._child: str | None = None
 
     # lifecycle ---------------------------------------------------------------
 
@@ -225,18 +249,9 @@ class MovementLibrary:
         except Exception:
             log.warning("warm-up failed; the first answer will be slower", exc_info=True)
 
-    def _cache_path(self) -> Path:
-        return self.cfg.resolve(self.cfg.library.cache)
-
-    def _training_key(self) -> str:
-        # Built-in movements are made deterministically by this code (LIBRARY_VERSION):
-        # their name is enough, so a fresh store of built-ins reuses the cache.
-        items = [
-            (s.name, s.source)
-            if s.source == "builtin"
-            else (s.name, s.source, s.created, s.n_demos)
-            for s in self.store.summaries()
-        ]
+    def base_key(self) -> str:
+        """What the base classifier (built-ins and background) is made from, hashed."""
+        builtin = self._builtin()
         from models.features import FEATURES_VERSION
         from models.recognition import FORMAT_VERSION
 
@@ -247,42 +262,74 @@ class MovementLibrary:
                 "format": FORMAT_VERSION,
                 # every recognition setting shapes the classifier
                 "recognition": self.cfg.recognition.model_dump(),
-                "n": TRAIN_PER_MOVEMENT,
-                "movements": items,
+                "n": [TRAIN_PER_MOVEMENT, TRAIN_PER_BACKGROUND],
+                "lead_in": TRAIN_LEAD_IN,
+                "duration": TRAIN_DURATION_S,
+                "builtin": builtin,
             },
             sort_keys=True,
         )
         return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
-    def _load_or_train(self) -> Any:
-        from models.recognition import MovementClassifier
+    def _builtin(self) -> list[str]:
+        """The built-in movements of the store."""
+        return sorted(s.name for s in self.store.summaries() if s.source == "builtin")
 
-        key = self._training_key()
-        path = self._cache_path() / f"classifier-{key}.npz"
-        if path.is_file():
-            try:
-                with np.load(path, allow_pickle=False) as data:
-                    clf = MovementClassifier.from_arrays(dict(data))
-                log.info("classifier loaded from %s", path)
-                return clf
-            except (OSError, ValueError, KeyError) as err:
-                log.warning("classifier cache %s unusable (%s); retraining", path, err)
-        t0 = time.perf_counter()
-        clf = train_classifier(self.store, self.cfg)
-        log.info("classifier trained in %.1f s", time.perf_counter() - t0)
-        self._save_classifier(clf, path)
+    def _taught(self) -> list[Taught]:
+        """The taught movements the classifier learns (body space), oldest first."""
+        out = [
+            (s.name, float(s.created), int(s.n_demos))
+            for s in self.store.summaries()
+            if s.source != "builtin" and s.space == "body" and s.n_demos
+        ]
+        return sorted(out, key=lambda t: (t[1], t[0]))
+
+    def _load_or_train(self) -> Any:
+        key = self.base_key()
+        self._base_key = key
+        taught = self._taught()
+        clf = self._cache.load_current(key, taught) if taught else None
+        if clf is not None:
+            log.info("classifier loaded (%d taught movements)", len(taught))
+            return self._with_rule(clf)
+        clf = self._cache.load_base(key) if self._builtin() else None
+        if clf is None and self._builtin():
+            self._doing("training the classifier (first start: a minute or two)")
+            t0 = time.perf_counter()
+            clf = train_base(self.store, self.cfg)
+            log.info("classifier trained in %.1f s", time.perf_counter() - t0)
+            self._cache.save_base(key, clf)
+        if clf is None:  # no built-in movements: the taught ones alone, no background
+            clf = classifier_from_settings(self.cfg.recognition, rate_hz=CLASSIFIER_RATE_HZ)
+        for i, (name, _, _) in enumerate(taught):
+            stored = self.store.get(name)
+            if stored is None:
+                continue
+            self._doing(f"adding taught movement {i + 1} of {len(taught)} ({name})")
+            clf.add_class(name, [d.reshape(len(d), N_JOINTS, 3) for d in stored.demos])
+        if taught:
+            self._cache.save_current(key, taught, clf)
+        return self._with_rule(clf)
+
+    def _with_rule(self, clf: Any) -> Any:
+        """``clf`` with the calibrated decision rule, when it was calibrated for this
+        base classifier."""
+        path = self.cfg.library.decision_rule
+        rule = load_decision_rule(
+            self._base_key, self.cfg.resolve(path) if path else DECISION_RULE_FILE
+        )
+        clf.decision_rule = rule
+        if rule is None:
+            log.warning(
+                "no decision rule calibrated for this classifier (settings or code differ "
+                "from the shipped ones): answers are known or unknown, without 'is it ...?'"
+            )
         return clf
 
-    def _save_classifier(self, clf: Any, path: Path) -> None:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            for old in path.parent.glob("classifier-*.npz"):
-                old.unlink(missing_ok=True)
-            tmp = path.with_suffix(".tmp.npz")
-            np.savez(tmp, **clf.to_arrays())
-            tmp.replace(path)
-        except OSError as err:
-            log.warning("could not cache the classifier at %s: %s", path, err)
+    def _save_current(self) -> None:
+        """After a change of the classifier (caller holds ``_clf_lock``)."""
+        if self._classifier is not None and self._base_key:
+            self._cache.save_current(self._base_key, self._taught(), self._classifier)
 
     # fsm.interfaces.Library -------------------------------------------------------
 
@@ -297,8 +344,28 @@ class MovementLibrary:
             clf = self._classifier
             if clf is None or not clf.classes_:
                 return Classification(None, None, 0.0)
-            label, best, confidence = clf.classify(window)
-        return Classification(label, best, float(confidence))
+            r = clf.classify(window, user=self._user())
+        return Classification(r.label, r.best, float(r.confidence), r.decision)
+
+    def describe(self, frames: FloatArray, times: FloatArray) -> tuple[str, FloatArray]:
+        """The best movement for a window and its decision features (what the decision
+        rule answers from; for calibrating it: ``naomi eval --library --fit-decision``)."""
+        window = at_rate(frames, times, CLASSIFIER_RATE_HZ)
+        self.wait_updated()
+        with self._clf_lock:
+            clf = self._classifier
+            if clf is None:
+                raise RuntimeError("the library has no classifier (no movements)")
+            r = clf.classify(window, user=self._user())
+            return r.best, clf.decision_features([window], user=self._user())[0]
+
+    def _user(self) -> str:
+        return self._child if self._child else SESSION_USER
+
+    def set_child(self, child: str | None) -> None:
+        """Answer for ``child`` from now on (None: no child chosen), with their own
+        confirmed examples."""
+        self._child = child or None
 
     def wait_updated(self, timeout: float | None = None) -> bool:
         """Wait until the classifier knows every movement learned so far (its update
@@ -372,6 +439,14 @@ class MovementLibrary:
                 elif name in self._classifier.classes_:  # taught again: the store replaced it
                     self._classifier.remove_class(name)
                 self._classifier.add_class(name, windows)
+                dropped = self._classifier.dropped_background_
+                if dropped:
+                    log.info(
+                        "%r looks like %s, which the classifier had as movements it does "
+                        "not know; it no longer counts them so", name,
+                        ", ".join(d.lstrip("~") for d in dropped),
+                    )
+                self._save_current()
 
         self._after(f"learning {name!r}", add)
 
@@ -419,6 +494,7 @@ class MovementLibrary:
                 clf = self._classifier
                 if clf is not None and old in clf.classes_:
                     clf.rename_class(old, final)
+                    self._save_current()
 
         # after any update still learning ``old``; the caller (the machine) never waits
         self._after(f"renaming {old!r} to {final!r}", rename_class)
@@ -439,10 +515,20 @@ class MovementLibrary:
 
     def adapt(self, name: str, frames: FloatArray, times: FloatArray) -> None:
         """:meth:`fsm.interfaces.Library.adapt`: the window ``frames`` (T, 15, 3) was
-        confirmed to be ``name``. For now only logged (adaptation comes with issue 12)."""
-        log.info("movement %r confirmed on a window of %d frames (%.1f s); recognition is "
-                 "not adapted yet", name, len(frames),
-                 float(times[-1] - times[0]) if len(times) > 1 else 0.0)
+        confirmed to be ``name``: it joins the movement for the current child (or, with
+        no child chosen, for the rest of this run); no retraining."""
+        window = at_rate(frames, times, CLASSIFIER_RATE_HZ)
+        t0 = time.perf_counter()
+        with self._clf_lock:
+            clf = self._classifier
+            if clf is None or name not in clf.classes_:
+                log.warning("cannot adapt to %r: the classifier does not know it", name)
+                return
+            clf.adapt(name, window, user=self._user())
+        log.info(
+            "recognition adapted to %s: %r (%.0f ms)",
+            self._child or "this session", name, 1000 * (time.perf_counter() - t0),
+        )
 
     def info(self, name: str) -> MovementInfo | None:
         stored = self.store.get(name)
@@ -517,38 +603,90 @@ def build_builtin(store: Store, seed: int = 0) -> list[str]:
     return names
 
 
-def train_classifier(store: Store, cfg: AppConfig, seed: int = 0) -> Any:
-    """A classifier for every movement in ``store``: built-ins from many synthetic
-    variations, learned movements from their demonstrations (augmented)."""
-    from models.human import LIBRARY_MOVEMENTS, synthetic_dataset
+def training_windows(
+    movements: Sequence[str], seed: int = 0
+) -> tuple[list[FloatArray], list[str]]:
+    """The base classifier's training set: :data:`TRAIN_PER_MOVEMENT` synthetic people
+    per movement of ``movements`` and :data:`TRAIN_PER_BACKGROUND` per background
+    movement (labelled ``"~kind"``), with lead-ins and the noise of a Kinect v1."""
+    from models.human import synthetic_dataset
+    from models.human.sensor import KINECT_V1
+    from models.human.vocabulary import NOT_LIBRARY_MOVEMENTS
+    from models.recognition.answer import BACKGROUND_PREFIX
 
-    names = store.names()
+    common: dict[str, Any] = {
+        "lead_in": TRAIN_LEAD_IN,
+        "duration_s": TRAIN_DURATION_S,
+        "sensor": KINECT_V1,
+        "left_handed": 0.3,
+    }
+    windows, labels = synthetic_dataset(movements, TRAIN_PER_MOVEMENT, rng=seed, **common)
+    bg_w, bg_l = synthetic_dataset(
+        NOT_LIBRARY_MOVEMENTS,
+        TRAIN_PER_BACKGROUND,
+        rng=seed + 1,
+        label=BACKGROUND_PREFIX + "{}",
+        **common,
+    )
+    return windows + bg_w, labels + bg_l
+
+
+def train_base(store: Store, cfg: AppConfig, seed: int = 0) -> Any:
+    """The base classifier: the built-in movements of ``store`` and the background,
+    from synthetic people (:func:`training_windows`)."""
+    from models.human import LIBRARY_MOVEMENTS
+
     builtin = [
-        n
-        for n in names
-        if n in LIBRARY_MOVEMENTS and (s := store.get(n)) is not None and s.source == "builtin"
+        s.name
+        for s in store.summaries()
+        if s.source == "builtin" and s.name in LIBRARY_MOVEMENTS
     ]
     clf = classifier_from_settings(cfg.recognition, seed, rate_hz=CLASSIFIER_RATE_HZ)
-    if builtin:
-        windows, labels = synthetic_dataset(builtin, TRAIN_PER_MOVEMENT, rng=seed)
-        clf.fit(windows, labels)
-    for name in names:
-        if name in builtin:
-            continue
-        stored = store.get(name)
-        if stored is None or stored.space != "body" or not stored.demos:
-            continue
-        clf.add_class(name, [d.reshape(len(d), N_JOINTS, 3) for d in stored.demos])
+    windows, labels = training_windows(sorted(builtin), seed)
+    return clf.fit(windows, labels)
+
+
+def train_classifier(store: Store, cfg: AppConfig, seed: int = 0) -> Any:
+    """A classifier for every movement in ``store``: the base (:func:`train_base`) and
+    every taught movement added from its demonstrations."""
+    clf = train_base(store, cfg, seed)
+    taught = sorted(
+        (s for s in store.summaries() if s.source != "builtin" and s.space == "body"),
+        key=lambda s: (s.created, s.name),
+    )
+    for s in taught:
+        stored = store.get(s.name)
+        if stored is not None and stored.demos:
+            clf.add_class(s.name, [d.reshape(len(d), N_JOINTS, 3) for d in stored.demos])
     return clf
+
+
+def load_decision_rule(base_key: str, path: Path = DECISION_RULE_FILE) -> Any:
+    """The decision rule of ``path`` if it was calibrated for base classifier
+    ``base_key``, else None (a missing or unreadable file is logged)."""
+    from models.recognition.decision import DecisionRule
+
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as err:
+        log.warning("decision rule %s unreadable (%s)", path, err)
+        return None
+    if meta.get("base_key") != base_key:
+        return None
+    try:
+        return DecisionRule.from_json(json.dumps(meta["rule"]))
+    except (KeyError, ValueError) as err:
+        log.warning("decision rule %s unusable (%s)", path, err)
+        return None
 
 
 def rebuild(cfg: AppConfig) -> list[str]:
     """``naomi movements reset``: recreate the built-in movements and drop the cache."""
-    cache = cfg.resolve(cfg.library.cache)
     with Store(cfg.resolve(cfg.store.path)) as store:
         names = build_builtin(store)
-        for old in cache.glob("classifier-*.npz") if cache.is_dir() else []:
-            old.unlink(missing_ok=True)
+        # the cached classifiers stay: their keys say whether they still fit the store
         lib = MovementLibrary(cfg, store)
         lib.setup()
     return names

@@ -283,9 +283,123 @@ def test_recognition_settings_choose_the_classifier_and_key_its_cache(tmp_path: 
     assert new_classifier(cfg(mp_codebook=0)).mp_codebook == 0
     with Store(tmp_path / "n.db") as store:
         keys = {
-            MovementLibrary(c, store)._training_key()
+            MovementLibrary(c, store).base_key()
             for c in (cfg(), cfg(moving_pose=False), cfg(mp_codebook=64))
         }
     assert len(keys) == 3
     with pytest.raises(ConfigError, match="mp_codebook"):
         cfg(mp_codebook=-1)
+
+
+# --------------------------------------------------------------------------- start-up
+
+
+def _tiny_training(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Make the base classifier's training set tiny (a few seconds to fit); count fits."""
+    from app import library
+    from models.human import synthetic_dataset
+    from models.recognition.answer import BACKGROUND_PREFIX
+
+    calls: list[int] = []
+
+    def tiny(movements: list[str], seed: int = 0) -> tuple[list[np.ndarray], list[str]]:
+        calls.append(1)
+        w, lab = synthetic_dataset(movements, 3, rng=seed)
+        bw, bl = synthetic_dataset(["kick", "point"], 2, rng=seed + 1,
+                                   label=BACKGROUND_PREFIX + "{}")
+        return w + bw, lab + bl
+
+    monkeypatch.setattr(library, "training_windows", tiny)
+    return calls
+
+
+def _demos(movement: str, style: int) -> list[Demo]:
+    return [
+        Demo("body", *perform(movement, Body.from_height(1.3), duration_s=3.0, style=style,
+                              rng=rep))
+        for rep in range(3)
+    ]
+
+
+def test_a_start_after_learning_reuses_the_classifier(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The base classifier is trained once; a movement learned since is added to it and
+    the result kept, so the next start trains nothing and adds nothing (issue 17)."""
+    from app import library
+    from models.recognition import MovementClassifier
+
+    calls = _tiny_training(monkeypatch)
+    cfg = config_from_dict({"store": {"path": str(tmp_path / "n.db")},
+                            "library": {"cache": str(tmp_path / "cache")}})
+    with Store(tmp_path / "n.db") as store:
+        first = MovementLibrary(cfg, store)
+        first.setup()
+        assert len(calls) == 1
+        first.learn(_demos("punch", 4), "boxing")
+        assert first.wait_updated(120)
+        assert "boxing" in first.names()
+    added: list[str] = []
+    real_add = MovementClassifier.add_class
+
+    def counting_add(self: MovementClassifier, name: str, *a: object, **k: object) -> object:
+        added.append(name)
+        return real_add(self, name, *a, **k)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(MovementClassifier, "add_class", counting_add)
+    with Store(tmp_path / "n.db") as store:
+        again = MovementLibrary(cfg, store)
+        again.setup()
+        assert len(calls) == 1 and added == []  # nothing trained, nothing added
+        times, frames = perform("punch", Body.from_height(1.25), duration_s=3.0, style=4, rng=9)
+        assert again.classify(frames, times).best == "boxing"
+        # the store changed while the daemon was away: start from the base, add the rest
+        store.delete("boxing")
+        store_names = store.names()
+    with Store(tmp_path / "n.db") as store:
+        third = MovementLibrary(cfg, store)
+        third.setup()
+        assert len(calls) == 1 and added == []
+        assert third.names() == store_names and "boxing" not in third._classifier.classes_
+    assert library.LIBRARY_VERSION >= 5
+
+
+def test_the_shipped_decision_rule_is_used_only_for_its_classifier(tmp_path: Path) -> None:
+    import json
+
+    from app.library import load_decision_rule
+    from models.recognition.answer import DECISION_FEATURES
+
+    rule = {
+        "names": list(DECISION_FEATURES), "mean": [0.0] * 7, "scale": [1.0] * 7,
+        "coef_right": [0.0] * 7, "intercept_right": 0.0, "coef_mine": [0.0] * 7,
+        "intercept_mine": 0.0, "known_at": 0.8, "ask_at": 0.4,
+    }
+    path = tmp_path / "rule.json"
+    path.write_text(json.dumps({"base_key": "abc", "rule": rule}))
+    assert load_decision_rule("abc", path) is not None
+    assert load_decision_rule("other", path) is None
+    path.write_text("{broken")
+    assert load_decision_rule("abc", path) is None
+    assert load_decision_rule("abc", tmp_path / "missing.json") is None
+
+
+def test_the_shipped_decision_rule_belongs_to_the_classifier_this_code_builds(
+    builtin_store: Store, tmp_path: Path
+) -> None:
+    """Whoever changes how the library's classifier is made must calibrate its decision
+    rule again (``naomi eval --dataset kinder-gator --library --fit-decision
+    app/data/decision-rule.json``): else the daemon would answer without it."""
+    import json
+
+    from app.config import load_config
+    from app.library import DECISION_RULE_FILE
+
+    cfg = load_config(None, [f"store.path={tmp_path / 'x.db'}"])
+    key = MovementLibrary(cfg, builtin_store).base_key()
+    shipped = json.loads(DECISION_RULE_FILE.read_text(encoding="utf-8"))
+    assert shipped["base_key"] == key, (
+        "app/data/decision-rule.json was calibrated for another classifier: run "
+        "naomi eval --dataset kinder-gator --data ../shared/data/kinder-gator --library "
+        "--fit-decision app/data/decision-rule.json"
+    )

@@ -89,6 +89,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "(recognised / asked / unknown / wrong names, 95 %% intervals; --plot draws its "
         "reliability diagram)",
     )
+    p.add_argument(
+        "--fit-decision",
+        metavar="FILE",
+        default=None,
+        help="--library: fit the library's decision rule (known / ask / unknown) on the "
+        "tuning participants and write it to FILE (app/data/decision-rule.json is the one "
+        "shipped), then report with it",
+    )
     p.add_argument("--seed", type=int, default=0, help="random_state (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -112,10 +120,23 @@ def _library(args: argparse.Namespace, data: Path) -> int:
         if not args.quiet and (i == n or i % 50 == 0):
             print(f"  {i}/{n} trials", file=sys.stderr)
 
+    config = getattr(args, "config", None)
     try:
-        report = eval_library.evaluate_library(
-            data, getattr(args, "config", None), progress=progress
-        )
+        if args.fit_decision:
+            content = eval_library.fit_decision_rule(
+                data, args.fit_decision, config, progress=progress
+            )
+            rule = content["rule"]
+            assert isinstance(rule, dict)
+            print(
+                f"decision rule written to {args.fit_decision} (ask from P(right) "
+                f"{rule['ask_at']:.2f}, name from {rule['known_at']:.2f})",
+                file=sys.stderr,
+            )
+        overrides = [f"library.decision_rule={Path(args.fit_decision).resolve()}"] if (
+            args.fit_decision
+        ) else []
+        report = eval_library.evaluate_library(data, config, overrides, progress=progress)
     except ValueError as err:
         print(f"naomi eval: {err}", file=sys.stderr)
         return 2

@@ -9,6 +9,7 @@ import numpy as np
 from models.body import FloatArray
 from models.human.body import Body
 from models.human.performance import LeadIn, _as_rng, perform
+from models.human.sensor import SensorProfile
 from models.human.vocabulary import ALL_MOVEMENTS, LIBRARY_MOVEMENTS, Handedness
 
 
@@ -30,6 +31,8 @@ def synthetic_dataset(
     lead_in: tuple[float, float] | None = None,
     tpose_s: tuple[float, float] = (0.02, 0.8),
     free_s: tuple[float, float] = (0.5, 1.5),
+    sensor: SensorProfile | None = None,
+    label: str | None = None,
 ) -> tuple[list[FloatArray], list[str]]:
     """Many varied performances for training a classifier: each of ``movements``
     ``n_per_movement`` times by a random person (:meth:`Body.random`) at a random
@@ -42,6 +45,12 @@ def synthetic_dataset(
     with ``free_s`` seconds of free arm motion (:func:`perform`'s ``lead_in``). The
     lead-in is part of the window's duration (drawn from ``duration_s``) and takes at
     most 40 % of it. None (default): no lead-in, the windows of earlier versions.
+
+    ``sensor``: a :class:`~models.human.sensor.SensorProfile` whose draw is each
+    window's whole sensor model (the ``jitter_m``, ``drift_m`` and ``dropout`` ranges
+    are still drawn, so that the rest of the windows stay the same, but not used).
+    ``label``: a format string for the labels, ``{}`` standing for the movement (e.g.
+    ``"~{}"`` for background classes; default: the movement itself).
     """
     if n_per_movement < 1:
         raise ValueError(f"n_per_movement must be >= 1, got {n_per_movement}")
@@ -97,7 +106,8 @@ def synthetic_dataset(
                 rng=g,
                 lead_in=lead,
                 lead_in_s=lead_s,
+                noise=None if sensor is None else sensor.draw(g),
             )
             windows.append(frames)
-            labels.append(mv)
+            labels.append(mv if label is None else label.format(mv))
     return windows, labels
