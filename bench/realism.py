@@ -4,7 +4,8 @@ For each generator movement with a Kinder-Gator counterpart
 (:data:`models.human.realism.KINDER_GATOR_COUNTERPARTS`), ``--n`` synthetic
 performances (``synthetic_dataset`` defaults, windows as long as the real trials,
 ``lead_in=(0.9, 0.05)``: the T-pose start of that protocol) are compared with every real
-trial of the shared participants: for each statistic of
+trial of the tuning participants (:data:`models.human.realism.TUNING_PARTICIPANTS`; the
+others are held out for evaluating the shipped library): for each statistic of
 :mod:`models.human.realism`, the share of real trials inside the synthetic 2–98 %
 range. Prints ONE line (mean coverage of the key statistics over the movements, the
 lowest movement and the lowest key statistic); ``--table`` prints the whole table
@@ -37,9 +38,11 @@ from models.human.realism import (  # noqa: E402
     KINDER_GATOR_COUNTERPARTS,
     STATISTICS,
     TRIAL_DURATION_S,
+    TUNING_PARTICIPANTS,
     coverage,
     statistics_table,
 )
+from models.human.sensor import KINECT_V1, SensorProfile  # noqa: E402
 
 DATA = Path(os.environ.get("NAOMI_SHARED_DATA", ROOT.parent / "shared" / "data"))
 BONES = (
@@ -56,7 +59,9 @@ FIGURE_MOVEMENTS = (
 
 
 def load_real() -> dict[str, tuple[list[Recording], list[str]]]:
-    entries = list_kinder_gator(DATA / "kinder-gator")
+    entries = [
+        e for e in list_kinder_gator(DATA / "kinder-gator") if e.participant in TUNING_PARTICIPANTS
+    ]
     out: dict[str, tuple[list[Recording], list[str]]] = {}
     for mv, motions in KINDER_GATOR_COUNTERPARTS.items():
         chosen = [e for e in entries if e.motion in motions]
@@ -64,18 +69,29 @@ def load_real() -> dict[str, tuple[list[Recording], list[str]]]:
     return out
 
 
-def table(real: dict[str, tuple[list[Recording], list[str]]], n: int, show: bool) -> str:
+def table(
+    real: dict[str, tuple[list[Recording], list[str]]],
+    n: int,
+    show: bool,
+    markdown: bool = False,
+    sensor: SensorProfile | None = None,
+) -> str:
     rows: list[tuple[str, float, str, float]] = []
+    lines: list[str] = []
     for i, (mv, (recs, groups)) in enumerate(real.items()):
         rt = statistics_table([r.frames for r in recs], [r.rate_hz for r in recs])
         windows, _ = synthetic_dataset(
-            [mv], n, rng=500 + i, duration_s=TRIAL_DURATION_S[mv], lead_in=(0.9, 0.05)
-        )
+            [mv], n, rng=500 + i, duration_s=TRIAL_DURATION_S[mv], lead_in=(0.9, 0.05),
+            sensor=sensor,
+        )  # fmt: skip
         st = statistics_table(windows)
         cov = coverage(st, rt)
         keys = KEY_STATISTICS[mv]
         worst = min(keys, key=cov.__getitem__)
         rows.append((mv, float(np.mean([cov[k] for k in keys])), worst, cov[worst]))
+        cells = [f"**{cov[k]:.0%}**" if k in keys else f"{cov[k]:.0%}" for k in STATISTICS]
+        lines.append(f"| {mv} ({len(recs)}) | " + " | ".join(c.replace("%", "") for c in cells)
+                     + f" | {rows[-1][1]:.0%} |".replace("%", ""))  # fmt: skip
         if show:
             g = np.array(groups)
             print(f"\n{mv} ({len(recs)} real trials: {sum(g == 'child')} children, "
@@ -90,7 +106,11 @@ def table(real: dict[str, tuple[list[Recording], list[str]]], n: int, show: bool
                     f"{np.median(rt[k][g == 'adult']):9.2f} {np.median(st[k]):10.2f}  "
                     f"[{lo:.2f}, {hi:.2f}]"
                 )
-    checked = [r for r in rows if r[0] not in ("punch", "swim")]
+    if markdown:
+        print("| movement (real trials) | " + " | ".join(STATISTICS) + " | key mean |")
+        print("|---" * (len(STATISTICS) + 2) + "|")
+        print("\n".join(lines))
+    checked = rows
     mean = np.mean([r[1] for r in checked])
     low_mv = min(checked, key=lambda r: r[1])
     low_stat = min(checked, key=lambda r: r[3])
@@ -154,13 +174,19 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=100, help="synthetic performances per movement")
     ap.add_argument("--table", action="store_true", help="print the whole table")
+    ap.add_argument(
+        "--sensor", choices=("legacy", "kinect_v1"), default="legacy",
+        help="sensor model of the synthetic windows (synthetic_dataset's default: legacy)",
+    )  # fmt: skip
+    ap.add_argument("--markdown", action="store_true", help="print the coverage as a table")
     ap.add_argument("--figure", type=Path, help="write the stick-figure comparison (PNG)")
     args = ap.parse_args()
     if not (DATA / "kinder-gator").is_dir():
         print(f"shared data not found at {DATA} (set NAOMI_SHARED_DATA)", file=sys.stderr)
         return 2
     real = load_real()
-    line = table(real, args.n, args.table)
+    sensor = KINECT_V1 if args.sensor == "kinect_v1" else None
+    line = table(real, args.n, args.table, args.markdown, sensor)
     if args.figure:
         figure(real, args.figure)
     print(line)

@@ -64,17 +64,14 @@ def clean(movement: str, seed: int, body: Body = ADULT, **kw: object) -> np.ndar
 #: SHA-256 (first 16 hex digits) of ``perform(m, rng=0)`` rounded to float32, made by
 #: the generator before the legs, background movements and lead-ins were added. The
 #: four library movements compared with real people (goodbye, raise_arms,
-#: hands_on_hips, airplane) were re-calibrated afterwards on purpose and are left out.
+#: hands_on_hips, airplane) and four others (random, punch, arm_circles, swim) were
+#: re-calibrated afterwards on the tuning participants on purpose and are left out.
 BEFORE: dict[str, str] = {
     "clapping": "87d107140f3e5bbe",
     "bolt": "2abe0960544a756a",
     "crossed_arms": "1b55bebc48784302",
     "calibration_pose": "15f80bfdfa4048c2",
     "still": "59e0ad3fbe542c11",
-    "random": "bc054b427ea17d0e",
-    "punch": "95a4608e19681eaf",
-    "arm_circles": "e6ef267f6db7e30e",
-    "swim": "5a24311cef5d7d76",
 }
 
 
@@ -87,11 +84,12 @@ def test_the_existing_movements_are_generated_exactly_as_before() -> None:
     same seeds (float32-rounded, so that last-bit differences of a CPU's sin/cos do not
     matter; any real change moves joints by far more)."""
     recalibrated = {"goodbye", "raise_arms", "hands_on_hips", "airplane"}
+    recalibrated |= {"random", "punch", "arm_circles", "swim"}
     assert set(BEFORE) == set(MOVEMENTS + EXTRA_MOVEMENTS) - recalibrated
     got = {m: _digest(perform(m, rng=0)[1]) for m in BEFORE}
     assert got == BEFORE
-    windows, _ = synthetic_dataset(["clapping", "bolt", "punch", "random"], 2, rng=3)
-    assert _digest(*windows) == "d40bd788ab0819df"  # no lead-in by default
+    windows, _ = synthetic_dataset(["clapping", "bolt", "crossed_arms", "still"], 2, rng=3)
+    assert _digest(*windows) == "b253b1228cc35a37"  # no lead-in (former generator)
 
 
 def test_the_pose_vector_keeps_its_old_entries_in_place() -> None:

@@ -9,6 +9,7 @@ import numpy as np
 from models.body import FloatArray
 from models.human.body import Body
 from models.human.performance import LeadIn, _as_rng, perform
+from models.human.sensor import SensorProfile
 from models.human.vocabulary import ALL_MOVEMENTS, LIBRARY_MOVEMENTS, Handedness
 
 
@@ -30,6 +31,7 @@ def synthetic_dataset(
     lead_in: tuple[float, float] | None = None,
     tpose_s: tuple[float, float] = (0.02, 0.8),
     free_s: tuple[float, float] = (0.5, 1.5),
+    sensor: SensorProfile | None = None,
 ) -> tuple[list[FloatArray], list[str]]:
     """Many varied performances for training a classifier: each of ``movements``
     ``n_per_movement`` times by a random person (:meth:`Body.random`) at a random
@@ -42,6 +44,11 @@ def synthetic_dataset(
     with ``free_s`` seconds of free arm motion (:func:`perform`'s ``lead_in``). The
     lead-in is part of the window's duration (drawn from ``duration_s``) and takes at
     most 40 % of it. None (default): no lead-in, the windows of earlier versions.
+
+    ``sensor``: a :class:`~models.human.sensor.SensorProfile` (for example
+    :data:`~models.human.sensor.KINECT_V1`) from which each window's whole sensor model
+    is drawn (then ``jitter_m``, ``drift_m`` and ``dropout`` are not used); None
+    (default): jitter, drift and dropout only, the windows of earlier versions.
     """
     if n_per_movement < 1:
         raise ValueError(f"n_per_movement must be >= 1, got {n_per_movement}")
@@ -83,6 +90,7 @@ def synthetic_dataset(
                 if lead is not None:
                     lead_s = min(lead_s, 0.4 * duration)
                     duration -= lead_s
+            noise = sensor.draw(g) if sensor is not None else None
             _, frames = perform(
                 mv,
                 body,
@@ -97,6 +105,7 @@ def synthetic_dataset(
                 rng=g,
                 lead_in=lead,
                 lead_in_s=lead_s,
+                noise=noise,
             )
             windows.append(frames)
             labels.append(mv)

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from models.body import FloatArray
-from models.human.kinematics import rot_toward_many
+from models.human.kinematics import arm_ik, rot_toward_many
 from models.human.scripting import (
     _active_span,
     _amp,
@@ -349,36 +349,57 @@ def _mv_jump(c: _Ctx) -> FloatArray:
 
 def _mv_jumping_jacks(c: _Ctx) -> FloatArray:
     """Jumping jacks: on each hop the legs spread and the arms swing over the head
-    (out to the sides), on the next hop back together."""
+    (out to the sides), on the next hop back together; as many as the step holds (up
+    to 9: asked for two, most people go on until told to stop), each a little
+    different in timing and height. Young
+    children sometimes make a looser version: the arms only to about the head, the
+    elbows bent, the rhythm uneven.
+
+    Kinder-Gator (tuning participants): 3–6 jacks at about one a second, the arms from
+    ~15° to 130–170°, the elbows nearly straight."""
     g, b, amp = c.rng, c.body, _amp(c, 0.4, 1.3)
     h = b.height_m
     q = _base(c, 0.4)
     act = np.zeros_like(q)
     ph, t0, t1 = _active_span(c, _drop(c) + 0.3, 0.5)
-    f = _freq(c, 0.45, 1.2, 1.5)  # whole jacks per second
-    n = int(g.choice([1, 2, 2, 3, 4]))
+    loose = h < 1.35 and g.random() < 0.35
+    f = _freq(c, 0.6, 1.3, 1.6)  # whole jacks per second
     span = t1 - t0
-    n = max(min(n, math.floor(span * f)), 1)
+    # as many as fit, now and then stopping early (a window ends when the person stops)
+    n = max(math.floor(span * f * (1.0 if g.random() < 0.7 else _u(g, 0.4, 0.9))), 1)
+    n = min(n, int(g.choice([5, 6, 7, 8, 9])))
     f = max(f, n / max(span, 1e-6))  # a short step: quicker jacks
-    start = t0 + _u(g, 0.0, 0.3) * max(span - n / f, 0.0)
-    on = (c.t > start) & (c.t < start + n / f)
-    open_ = (1.0 - np.cos(2 * math.pi * f * (c.t - start))) / 2.0 * on
-    hop = np.abs(np.sin(2 * math.pi * f * (c.t - start))) * on
+    jitter = 0.25 if loose else 0.12
+    durs = np.array([_u(g, 1.0 - jitter, 1.0 + jitter) / f for _ in range(n)])
+    durs *= min(1.0, span / float(durs.sum()))
+    start = t0 + _u(g, 0.0, 0.3) * max(span - float(durs.sum()), 0.0)
+    edges = start + np.r_[0.0, np.cumsum(durs)]
+    i = np.clip(np.searchsorted(edges, c.t, side="right") - 1, 0, n - 1)
+    on = (c.t > edges[0]) & (c.t < edges[-1])
+    u = np.clip((c.t - edges[i]) / durs[i], 0.0, 1.0)  # 0 → 1 through each jack
+    size = np.array([_u(g, 0.8 if loose else 0.88, 1.05) for _ in range(n)])[i]
+    open_ = (1.0 - np.cos(2 * math.pi * u)) / 2.0 * on
+    hop = np.abs(np.sin(2 * math.pi * u)) * on
     spread = _u(g, 0.06, 0.28) * h * amp
-    env = _bump(c.t, start, 0.15, n / f - 0.3, 0.15)
+    env = _bump(c.t, edges[0], 0.15, float(edges[-1] - edges[0]) - 0.3, 0.15)
     for side in ("right", "left"):
-        act[:, _P[f"{side}_step_out"]] += spread * open_
+        act[:, _P[f"{side}_step_out"]] += spread * open_ * size
         act[:, _P[f"knee_{side}"]] += _deg(15, 70, c) * (1.0 - hop) * env
         o = ARM_OFFSET[side]
-        top = np.array([_deg(130, 178, c), _deg(-10, 25, c), _deg(-30, 30, c), _deg(0, 30, c)])
-        act[:, o : o + 4] += open_[:, None] * (top - c.rest[o : o + 4])
-    act[:, _P["rise"]] += _u(g, 0.05, 0.24) * h * amp * hop
+        if loose:
+            top = np.array([_deg(95, 145, c), _deg(-10, 40, c), _deg(-30, 30, c), _deg(20, 60, c)])
+        else:
+            top = np.array([_deg(130, 175, c), _deg(-15, 25, c), _deg(-30, 30, c), _deg(0, 30, c)])
+        act[:, o : o + 4] += (open_ * size)[:, None] * (top - c.rest[o : o + 4])
+    act[:, _P["rise"]] += _u(g, 0.05, 0.24) * h * amp * hop * size
     return _finish(c, q, act, ph)
 
 
 def _mv_lunge(c: _Ctx) -> FloatArray:
     """A forward lunge with the ``handedness`` leg: a step forward, both knees bending
-    deep, held, pushed back up and the foot brought back."""
+    deep, held, pushed back up and the foot brought back. The arms mostly hang (the
+    Kinder-Gator lunges: hanging, swung back a little, now and then the hands on the
+    hips or on the front thigh; never held up)."""
     g, b, sp, amp = c.rng, c.body, c.step.speed, _amp(c, 0.4, 1.3)
     h = b.height_m
     front, rear = c.dom, c.other
@@ -419,16 +440,36 @@ def _mv_lunge(c: _Ctx) -> FloatArray:
     act[:, _P["shift_forward"]] += (
         _keys(c.t, tk, np.array([0.0, 0.3, 0.5, 0.5, 0.3, 0.0]))[:, 0] * dist
     )
-    act[:, _P["lean_forward"]] += _deg(-5, 35, c) * deep
-    arms = g.choice(3)  # hanging, hands on the hips / front, out for balance
-    if arms > 0:
-        for side in ("right", "left"):
-            o = ARM_OFFSET[side]
-            if arms == 1:
-                tgt = np.array([_deg(20, 60, c), _deg(40, 95, c), c.rest[o + 2], _deg(20, 90, c)])
-            else:
-                tgt = np.array([_deg(30, 85, c), _deg(-10, 30, c), c.rest[o + 2], _deg(0, 30, c)])
-            act[:, o : o + 4] += deep[:, None] / max(amp, 1e-6) * (tgt - c.rest[o : o + 4])
+    lean = _deg(-5, 35, c)
+    act[:, _P["lean_forward"]] += lean * deep
+    # the arms: mostly hanging (swinging a little with the step), else the hands on the
+    # hips, the front hand (or both) on the front thigh, or swung back for balance
+    arms = g.choice(4, p=[0.55, 0.15, 0.15, 0.15])
+    held = _keys(c.t, tk[[0, 1, 4, 5]], np.array([0.0, 1.0, 1.0, 0.0]))[:, 0]
+    for side in ("right", "left"):
+        o = ARM_OFFSET[side]
+        if arms == 0:  # hanging down as the trunk leans, swinging a little with the step
+            hang = _u(g, 0.3, 1.0) * max(lean, 0.0)
+            act[:, o] += hang * deep + _deg(0, 15, c) * (fr + fr_back)
+            act[:, o + 1] += (90 * _DEG - c.rest[o + 1]) * np.clip(deep + fr + fr_back, 0, 1)
+            continue
+        if arms == 1:
+            off = b.shoulder_offset(side)
+            tgt = [b.shoulder_width * _u(g, 0.05, 0.2), -off[1] + _u(g, -0.02, 0.03) * h,
+                   _u(g, -0.04, 0.02) * h]  # fmt: skip
+            hint = [_u(g, 0.3, 0.8), _u(g, -0.5, 0.1), _u(g, -0.4, 0.1)]
+            tgt_arm = arm_ik(tgt, b.upper_arm, b.forearm, elbow_dir=hint)
+            weight = held
+        elif arms == 2:
+            if side == rear and g.random() < 0.5:
+                continue
+            e, pl = _deg(20, 50, c), _deg(60, 95, c)
+            tgt_arm = np.array([e, pl, c.rest[o + 2], _deg(10, 60, c)])
+            weight = deep / max(amp, 1e-6)
+        else:
+            tgt_arm = np.array([_deg(15, 45, c), -_deg(10, 50, c), c.rest[o + 2], _deg(5, 35, c)])
+            weight = deep / max(amp, 1e-6)
+        act[:, o : o + 4] += weight[:, None] * (tgt_arm - c.rest[o : o + 4])
     return _finish(c, q, act, ph)
 
 
@@ -534,9 +575,13 @@ def _mv_touch_toes(c: _Ctx) -> FloatArray:
 
 
 def _mv_look_around(c: _Ctx) -> FloatArray:
-    """Looking around: the head, the trunk and often the whole body turn one way and the
-    other (up to a quarter turn)."""
-    g, sp, amp = c.rng, c.step.speed, _amp(c, 0.4, 1.3)
+    """Looking around: mostly the head turning one way and the other (up to 80°), the
+    chest following a little, now and then the whole body turning; the arms hang, or
+    one hand shades the eyes, or the hands rest together in front of the belly —
+    never on the hips (twisting with the hands on the hips is the library's
+    ``hands_on_hips``)."""
+    g, b, sp, amp = c.rng, c.body, c.step.speed, _amp(c, 0.4, 1.3)
+    h = b.height_m
     q = _base(c, 0.8)
     act = np.zeros_like(q)
     ph, t0, t1 = _active_span(c, _drop(c) + 0.2, 0.3)
@@ -548,14 +593,29 @@ def _mv_look_around(c: _Ctx) -> FloatArray:
     scale = min((t1 - t0) / max(times[-1] - t0, 1e-6), 1.0)
     times = [t0 + (x - t0) * scale for x in times]
     first = g.choice([-1.0, 1.0])
-    yaw_keys = [0.0] + [first * (-1) ** i * _deg(20, 60, c) * amp for i in range(2 * n)] + [0.0]
-    body_turn = _u(g, 0.0, 1.0) if g.random() < 0.6 else 0.0
+    yaw_keys = [0.0] + [first * (-1) ** i * _deg(25, 80, c) * amp for i in range(2 * n)] + [0.0]
     yaw = _keys(c.t, times, np.array(yaw_keys))[:, 0]
-    act[:, _P["head_yaw"]] += yaw
-    act[:, _P["twist_left"]] += 0.5 * yaw
-    act[:, _P["turn_left"]] += body_turn * 1.2 * yaw
+    body_turn = _u(g, 0.2, 0.6) if g.random() < 0.3 else 0.0
+    act[:, _P["head_yaw"]] += (1.0 - body_turn) * yaw
+    act[:, _P["twist_left"]] += _u(g, 0.05, 0.3) * (1.0 - body_turn) * yaw
+    act[:, _P["turn_left"]] += body_turn * yaw
     env = _bump(c.t, times[0], times[1] - times[0], times[-2] - times[1], times[-1] - times[-2])
     act[:, _P["head_pitch"]] += env * _drift(c.t, g, 6 * _DEG, 0.1, 0.4)
+    arms = g.choice(3, p=[0.65, 0.2, 0.15])
+    if arms == 1:  # one hand flat above the eyes, the elbow out
+        side = c.dom
+        o = ARM_OFFSET[side]
+        tgt = [-b.shoulder_width / 2 + _u(g, 0.0, 0.04) * h,
+               b.shoulder_drop + b.head_neck * _u(g, 0.8, 1.1), _u(g, 0.05, 0.1) * h]  # fmt: skip
+        ang = arm_ik(tgt, b.upper_arm, b.forearm, elbow_dir=[1.0, _u(g, -0.3, 0.3), 0.3])
+        act[:, o : o + 4] += env[:, None] * (ang - c.rest[o : o + 4])
+    elif arms == 2:  # the hands together in front of the belly
+        for side in ("right", "left"):
+            o = ARM_OFFSET[side]
+            tgt = [-b.shoulder_width / 2 + _u(g, 0.0, 0.03) * h, -_u(g, 0.22, 0.3) * h,
+                   _u(g, 0.08, 0.14) * h]  # fmt: skip
+            ang = arm_ik(tgt, b.upper_arm, b.forearm, elbow_dir=[0.5, -1.0, 0.0])
+            act[:, o : o + 4] += env[:, None] * (ang - c.rest[o : o + 4])
     return _finish(c, q, act, ph)
 
 

@@ -30,8 +30,9 @@ from models.human.scripting import (
     _schedule,
     _side_sign,
 )
+from models.human.signals import _drift
 from models.human.steps import _arm_travel, _base, _Ctx, _hold_arm, _scaled, _u
-from models.human.vocabulary import _P, ARM_OFFSET, Handedness
+from models.human.vocabulary import _DEG, _P, ARM_OFFSET, Handedness
 
 
 def _with_arm(c: _Ctx, q: FloatArray, side: Handedness, arm: FloatArray) -> FloatArray:
@@ -306,18 +307,25 @@ def _polyline(points: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def _mv_draw(c: _Ctx) -> FloatArray:
     """Drawing a shape (circle, square, triangle) or letters (A, C, K, M, X, …) in the
-    air with the ``handedness`` hand: the hand traces the strokes on a plane in front
-    of the body, moving between strokes with the "pen" lifted."""
+    air with the ``handedness`` hand: the hand comes up in front of the body, traces the
+    strokes at once on a plane there (moving between strokes with the "pen" lifted)
+    and goes back down as soon as the drawing is done.
+
+    Kinder-Gator (tuning participants): big letters — 1–2.4 shoulder widths tall, from
+    the belly to a little above the shoulders, 1.1–1.7 in front of the torso — drawn
+    fast (the hand's median speed 2–5.5 shoulder widths a second) in 1.4–3 s; the hand
+    is rarely above the head and hardly waits before or after."""
     g, b, sp, amp = c.rng, c.body, c.step.speed, _amp(c, 0.5, 1.3)
     h, L = b.height_m, b.arm_length
     q = _base(c, 0.6)
     side = c.dom
+    o = ARM_OFFSET[side]
     names = list(_SHAPES)
     shape = str(g.choice(names))
-    size = _u(g, 0.07, 0.2) * h * amp  # half the shape's height
-    width = size * _u(g, 0.7, 1.2)
-    centre = np.array([_u(g, -0.3, 0.2) * L, _u(g, -0.35, 0.5) * L, _u(g, 0.45, 0.88) * L])
-    v = _u(g, 0.6, 2.2) * sp * h / 1.4  # hand speed along the strokes (m/s)
+    size = _u(g, 0.1, 0.24) * h * amp  # half the shape's height
+    width = size * _u(g, 0.6, 1.3)
+    centre = np.array([_u(g, -0.3, 0.2) * L, _u(g, -0.1, 0.1) * h, _u(g, 0.55, 0.92) * L])
+    v = _u(g, 0.4, 1.1) * sp * h  # hand speed along the strokes (m/s)
     loops = int(g.choice([1, 1, 2, 3])) if shape == "circle" else int(g.choice([1, 1, 2]))
     strokes = [np.array(s, dtype=np.float64) for s in _SHAPES[shape]] * loops
     # timeline: each stroke at constant speed with smooth ends; pen-up moves between
@@ -349,20 +357,29 @@ def _mv_draw(c: _Ctx) -> FloatArray:
     first = centre + np.array([pts[0][0], pts[0][1], 0.0])
     elbow_dir = [_u(g, 0.3, 1.0), -1.0, _u(g, -0.4, 0.1)]
     first_ang = arm_ik(first, b.upper_arm, b.forearm, elbow_dir=elbow_dir)
-    ph, t0, t1 = _path_span(c, first_ang, side)
-    scale = min((t1 - t0) / max(total, 1e-6), 1.0)
-    start = t0 + _u(g, 0.0, 0.4) * max(t1 - t0 - total, 0.0)
-    tk = start + scale * np.array(times)
-    # along each polyline segment the hand moves at constant speed (linear), smooth
-    # at the ends of the drawing
+    ph, t0, t1 = _active_span(c, _drop(c) + 0.2, 0.3)
+    travel = float(np.max(np.abs(first_ang - c.rest[o : o + 4])))
+    reach = (0.25 + 0.3 * travel) * _u(g, 0.9, 1.2) / sp
+    back = (0.25 + 0.25 * travel) * _u(g, 0.9, 1.2) / sp
+    wait, linger = _u(g, 0.0, 0.3) / sp, _u(g, 0.0, 0.4) / sp
+    need = reach + wait + total + linger + back
+    quick = min(max((t1 - t0) / need, 0.45), 1.0)  # a short step: everything quicker
+    s0 = t0 + _u(g, 0.0, 0.7) * max(t1 - t0 - quick * need, 0.0)
+    d0 = s0 + quick * (reach + wait)  # the drawing starts
+    tk = d0 + quick * np.array(times)
+    # along each polyline segment the hand moves at constant speed (linear)
     p = np.array(pts)
-    local = np.stack([np.interp(c.t, tk, p[:, k]) for k in range(3)], -1)
-    path = centre + np.stack([local[:, 0], local[:, 1], local[:, 2]], -1)
-    arm = _arm_path(c, side, path, elbow_dir)
-    core = _with_arm(c, q, side, arm)
-    _free_arm(c, core, c.other)
-    _lean_into(c, core, side)
-    return _finish(c, core, None, ph)
+    local = np.stack([np.interp(c.t, tk, p[:, j]) for j in range(3)], -1)
+    arm = _arm_path(c, side, centre + local, elbow_dir)
+    w = _bump(c.t, s0, quick * reach, quick * (wait + total + linger), quick * back)
+    act = np.zeros_like(q)
+    act[:, o : o + 4] = w[:, None] * (arm - c.rest[o : o + 4])
+    # the shoulder brought forward, the trunk leaning in a little, hardly turning
+    act[:, _P[f"{side}_protract"]] += _u(g, 0.0, 0.025) * h * w
+    act[:, _P["twist_left"]] += _side_sign(side) * _deg(0, 7, c) * w
+    act[:, _P["lean_forward"]] += _deg(-2, 10, c) * w
+    _free_arm(c, q, c.other)
+    return _finish(c, q, act, ph)
 
 
 def _mv_swipe(c: _Ctx) -> FloatArray:
@@ -408,27 +425,48 @@ def _mv_swipe(c: _Ctx) -> FloatArray:
 
 
 def _mv_beckon(c: _Ctx) -> FloatArray:
-    """ "Come here": the ``handedness`` hand in front at chest height, palm up, the
-    forearm curling toward the body and out again, 2–5 times (a wave is a hand above
-    the shoulder swinging side to side; this is in front, toward and away)."""
-    g, amp = c.rng, _amp(c, 0.4, 1.3)
+    """ "Come here": the ``handedness`` arm held out in front at chest height, the
+    forearm curling toward the body and out again 1–4 times (quick flicks or one or two
+    slow pulls), then lowered — a wave is a hand above the shoulder swinging side to
+    side; this is in front, toward and away, and brief.
+
+    Kinder-Gator (tuning participants): the arm forward (raised 40–90°, the hand ~1.7
+    shoulder widths ahead), the elbow curling from nearly straight to ~100°, for 1–2.5 s
+    of a 3.5–5 s trial; hardly any sideways swing, the chest hardly turning."""
+    g, b, sp, amp = c.rng, c.body, c.step.speed, _amp(c, 0.4, 1.3)
+    h = b.height_m
     q = _base(c, 0.6)
     side = c.dom
     o = ARM_OFFSET[side]
-    elev, plane = _deg(20, 85, c), _deg(55, 100, c)
-    rot = rot_toward(elev, plane, [_u(g, -0.3, 0.2), _u(g, 0.0, 0.8), 1.0])
-    open_el, curl = _deg(5, 60, c), _deg(20, 80, c) * amp
-    arm = np.array([elev, plane, rot, open_el + 0.5 * curl])
-    _hold_arm(c, q, side, arm, 1.5)
-    _free_arm(c, q, c.other)
-    _lean_into(c, q, side, 0.7)
-    ph, t0, t1 = _path_span(c, arm, side)
-    f = _freq(c, 1.0, 3.0, 3.5)
-    ph0 = 2 * math.pi * f * (c.t - t0)
-    env = _bump(c.t, t0, 0.3, max(t1 - t0 - 0.6, 0.0), 0.3)
+    elev, plane = _deg(35, 90, c), _deg(65, 100, c)
+    rot = rot_toward(elev, plane, [_u(g, -0.3, 0.2), _u(g, 0.2, 1.0), 1.0])
+    open_el, curl = _deg(0, 35, c), min(_deg(50, 120, c) * amp, 145 * _DEG)
+    arm = np.array([elev, plane, rot, open_el])
+    ph, t0, t1 = _active_span(c, _drop(c) + 0.2, 0.3)
+    travel = float(np.max(np.abs(arm - c.rest[o : o + 4])))
+    reach = (0.25 + 0.3 * travel) * _u(g, 0.9, 1.2) / sp
+    back = (0.25 + 0.25 * travel) * _u(g, 0.9, 1.2) / sp
+    quick = g.random() < 0.6  # flicks of the forearm, or one or two slow pulls
+    f = _freq(c, 1.5, 3.5, 4.0) if quick else _freq(c, 0.7, 1.3, 1.6)
+    n = int(g.choice([2, 3, 3, 4])) if quick else int(g.choice([1, 2]))
+    wait, linger = _u(g, 0.0, 0.3) / sp, _u(g, 0.0, 0.5) / sp
+    need = reach + wait + n / f + linger + back
+    k = min(max((t1 - t0) / need, 0.45), 1.0)
+    s0 = t0 + _u(g, 0.0, 0.7) * max(t1 - t0 - k * need, 0.0)
+    g0, g1 = s0 + k * (reach + wait), s0 + k * (reach + wait + n / f)
+    on = (c.t >= g0) & (c.t <= g1)
+    pull = np.where(on, (1.0 - np.cos(2 * math.pi * f / k * (c.t - g0))) / 2.0, 0.0)
+    w = _bump(c.t, s0, k * reach, k * (wait + n / f + linger), k * back)
     act = np.zeros_like(q)
-    act[:, o + 3] = 0.5 * curl * np.sin(ph0) * env
-    act[:, o] = _deg(0, 8, c) * np.sin(ph0 + _u(g, 0, 1)) * env  # the upper arm follows a bit
+    act[:, o : o + 4] = w[:, None] * (arm - c.rest[o : o + 4]) + _drift(
+        c.t, g, 1.5 * _DEG, 0.1, 0.7
+    )[:, None] * w[:, None]
+    act[:, o + 3] += curl * pull
+    act[:, o] -= _deg(0, 10, c) * pull  # the upper arm follows a little
+    act[:, _P[f"{side}_protract"]] += _u(g, 0.0, 0.02) * h * w
+    act[:, _P["twist_left"]] += _side_sign(side) * _deg(0, 6, c) * w
+    act[:, _P["lean_forward"]] += _deg(-2, 6, c) * w
+    _free_arm(c, q, c.other)
     return _finish(c, q, act, ph)
 
 
@@ -493,8 +531,10 @@ def _mv_scratch_head(c: _Ctx) -> FloatArray:
 
 
 def _mv_shrug(c: _Ctx) -> FloatArray:
-    """A shrug ("I don't know"): the shoulders pulled up, the forearms turned out with
-    the palms up, the head tilting; once or twice."""
+    """A shrug ("I don't know"): the shoulders pulled up, both forearms turned out to
+    the sides with the palms up, the elbows by the body, the head tilting; once or
+    twice, briefly. The hands stay low (below the chest) and move together — unlike a
+    wave, whose hand is up by the head, alone."""
     g, b, sp, amp = c.rng, c.body, c.step.speed, _amp(c, 0.4, 1.3)
     h = b.height_m
     q = _base(c, 0.6)
@@ -503,7 +543,7 @@ def _mv_shrug(c: _Ctx) -> FloatArray:
     n = 1 if g.random() < 0.7 else 2
     up, hold, down = _u(g, 0.25, 0.5) / sp, _u(g, 0.2, 0.9) / sp, _u(g, 0.3, 0.6) / sp
     starts, k = _schedule(c, (t0, t1), n, up + hold + down, (0.1 / sp, 0.5 / sp))
-    arms = g.random() < 0.8
+    arms = g.random() < 0.9
     tilt = _side_sign(c.dom) * _deg(0, 15, c)
     for s0 in starts:
         w = _bump(c.t, s0, k * up, k * hold, k * down)
@@ -513,13 +553,13 @@ def _mv_shrug(c: _Ctx) -> FloatArray:
         if arms:
             for side in ("right", "left"):
                 o = ARM_OFFSET[side]
-                e, p = _deg(8, 35, c), _deg(-10, 50, c)
+                e, p = _deg(8, 30, c), _deg(-10, 40, c)
                 arm = np.array(
                     [
                         e,
                         p,
-                        rot_toward(e, p, [_u(g, 0.3, 1.0), _u(g, -0.1, 0.3), 1.0]),
-                        _deg(60, 105, c),
+                        rot_toward(e, p, [_u(g, 0.4, 1.2), _u(g, -0.2, 0.15), 1.0]),
+                        _deg(60, 100, c),
                     ]
                 )
                 act[:, o : o + 4] += w[:, None] * (arm - c.rest[o : o + 4])

@@ -52,7 +52,27 @@ STATISTICS: Final[dict[str, str]] = {
     "foot_speed_high": "95th percentile speed of the faster foot (bu/s)",
     "tempo": "dominant frequency of the hands' and feet's velocities, 0.4–5 Hz (Hz)",
     "duration": "length of the trial (s)",
+    "hand_overhead": "share of frames (0–1) in which a hand is above the head joint",
+    "raised_swing": "side-to-side swing of a raised hand: 5–95 % range of its sideways "
+    "position about its 1 s running mean, over the frames it is above the shoulders "
+    "(the hand that swings more; 0 if no hand is raised for 1/3 s; bu)",
+    "raised_forward": "how far in front of the torso the higher-going hand is when it is "
+    "highest (median over the frames of its top 10 % of heights; bu)",
+    "hands_at_hips": "share of frames (0–1) with both hands within 0.9 bu of their own "
+    "hip joint and both elbows bent more than 45° (hands on the hips)",
+    "hip_turn": "how far the pelvis turns: 5–95 % range of the hip line's yaw (degrees)",
+    "trunk_twist": "how far the chest turns relative to the pelvis: 5–95 % range of the "
+    "shoulder line's yaw minus the hip line's (degrees)",
+    "hands_symmetry": "correlation (−1–1) of the two hands' heights over the trial (both "
+    "arms together: near 1; one arm or the arms in turn: lower)",
 }
+
+#: The Kinder-Gator participants (four children, four adults) the generator is
+#: calibrated on; the others are held out for evaluating the shipped library (the
+#: same set as ``app.eval_library.KG_TUNING_PARTICIPANTS``).
+TUNING_PARTICIPANTS: Final[frozenset[str]] = frozenset(
+    {"103", "169", "342", "595", "565", "604", "876", "934"}
+)
 
 #: Kinder-Gator motions (file-name spelling) that show each generator movement.
 KINDER_GATOR_COUNTERPARTS: Final[dict[str, tuple[str, ...]]] = {
@@ -104,7 +124,46 @@ _LE, _RE = INDEX["left_elbow"], INDEX["right_elbow"]
 _LH, _RH = INDEX["left_hand"], INDEX["right_hand"]
 _LF, _RF = INDEX["left_foot"], INDEX["right_foot"]
 _LHIP, _RHIP = INDEX["left_hip"], INDEX["right_hip"]
-_T, _N = INDEX["torso"], INDEX["neck"]
+_T, _N, _H = INDEX["torso"], INDEX["neck"], INDEX["head"]
+
+
+def _yaw(across: FloatArray) -> FloatArray:
+    """Yaw (T,) in degrees of a left-minus-right vector (T, 3) about the body's up
+    axis, unwrapped (0 = facing the sensor's way)."""
+    return np.asarray(np.degrees(np.unwrap(np.arctan2(across[:, 2], across[:, 0]))))
+
+
+def _spread(x: FloatArray) -> float:
+    """5–95 % range of x (T,)."""
+    return float(np.quantile(x, 0.95) - np.quantile(x, 0.05))
+
+
+def _raised_swing(p: FloatArray, rel_h: FloatArray, rate_hz: float) -> float:
+    """:data:`STATISTICS` ``raised_swing`` of a normalised window p (T, 15, 3); rel_h
+    (T, 2, 3): the hands (left, right) relative to the shoulders' midpoint."""
+    from scipy.ndimage import gaussian_filter1d, uniform_filter1d
+
+    w = max(round(rate_hz), 3)
+    best = 0.0
+    for k, sh in ((0, _LS), (1, _RS)):
+        raised = rel_h[:, k, 1] > 0.0
+        if raised.sum() < rate_hz / 3.0:
+            continue
+        x = p[:, (_LH, _RH)[k], 0] - p[:, sh, 0]
+        if len(x) > 4:
+            x = gaussian_filter1d(x, 1.0, mode="nearest")
+        hp = x - uniform_filter1d(x, w, mode="nearest")
+        best = max(best, _spread(hp[raised]))
+    return best
+
+
+def _raised_forward(p: FloatArray, hands: FloatArray) -> float:
+    """:data:`STATISTICS` ``raised_forward`` of a normalised window p (T, 15, 3); hands
+    (T, 2, 3): left, right."""
+    k = int(np.argmax(np.quantile(hands[:, :, 1], 0.9, axis=0)))
+    y = hands[:, k, 1]
+    top = y >= np.quantile(y, 0.9)
+    return float(np.median(hands[top, k, 2] - p[top, _T, 2]))
 
 
 def _flexion(p: FloatArray, s: int, e: int, h: int) -> FloatArray:
@@ -176,6 +235,18 @@ def trial_statistics(frames: FloatArray, rate_hz: float = 30.0) -> dict[str, flo
     hips_y = 0.5 * (p[:, _LHIP, 1] + p[:, _RHIP, 1])
     hand_speed = _speed(hands, rate_hz).max(axis=1)
     foot_speed = _speed(feet, rate_hz).max(axis=1)
+    at_hips = np.ones(len(p), dtype=bool)
+    for k, hip in enumerate((_LHIP, _RHIP)):
+        near = np.linalg.norm(hands[:, k] - p[:, hip], axis=1) < 0.9
+        at_hips &= near & (flex[:, k] > 45.0)
+    hip_yaw = _yaw(p[:, _LHIP] - p[:, _RHIP])
+    twist = _yaw(p[:, _LS] - p[:, _RS]) - hip_yaw
+    yh = rel_h[:, :, 1]
+    sym = (
+        float(np.corrcoef(yh[:, 0], yh[:, 1])[0, 1])
+        if min(float(np.std(yh[:, 0])), float(np.std(yh[:, 1]))) > 1e-6
+        else 0.0
+    )
     return {
         "hand_high": float(np.quantile(rel_h[:, :, 1].max(axis=1), 0.95)),
         "hand_low": float(np.quantile(rel_h[:, :, 1].min(axis=1), 0.05)),
@@ -198,6 +269,13 @@ def trial_statistics(frames: FloatArray, rate_hz: float = 30.0) -> dict[str, flo
         "foot_speed_high": float(np.quantile(foot_speed, 0.95)),
         "tempo": _tempo(p, rate_hz),
         "duration": len(p) / rate_hz,
+        "hand_overhead": float(np.mean((hands[:, :, 1] > p[:, [_H], 1]).any(axis=1))),
+        "raised_swing": _raised_swing(p, rel_h, rate_hz),
+        "raised_forward": _raised_forward(p, hands),
+        "hands_at_hips": float(np.mean(at_hips)),
+        "hip_turn": _spread(hip_yaw),
+        "trunk_twist": _spread(twist),
+        "hands_symmetry": sym,
     }
 
 

@@ -70,11 +70,6 @@ def _active_span(
     left for the movement itself between the reach and the return."""
     ph = _phases(c, reach, back)
     delay, rise, fall, tail = ph
-    if min(c.start[ARM_OFFSET["right"]], c.start[ARM_OFFSET["left"]]) > 60 * _DEG:
-        # both arms held up (the T-pose start signal): the person is ready, the arms
-        # come down as the movement begins
-        delay *= 0.3
-        ph = (delay, rise, fall, tail)
     t0 = delay + 0.8 * rise
     t1 = c.step.duration_s - tail - (fall if c.step.settle else 0.0)
     return ph, t0, max(t1, t0 + 0.3)

@@ -136,10 +136,15 @@ def _phases(c: _Ctx, reach: float = 1.0, back: float = 1.0) -> tuple[float, floa
     """(delay, rise, fall, tail) in seconds of a step: reaction delay, reach, the
     movement, return to rest, a short still tail. ``reach``/``back``: how far the arms
     travel (rad) in and out; bigger motions take longer (a child raises both arms
-    overhead in about a second), so peak hand speeds stay human (~2–3 m/s)."""
+    overhead in about a second), so peak hand speeds stay human (~2–3 m/s). From a
+    held pose with both arms up (the T-pose start signal) the reaction is quicker."""
     sp = c.step.speed
     dur = c.step.duration_s
     delay = _u(c.rng, 0.1, 0.9) / sp
+    if min(c.start[ARM_OFFSET["right"]], c.start[ARM_OFFSET["left"]]) > 60 * _DEG:
+        # both arms held up (the T-pose start signal): the person is ready, the arms
+        # come down as the movement begins
+        delay *= 0.15
     rise = (0.4 + 0.35 * reach) * _u(c.rng, 0.9, 1.25) / sp
     fall = (0.3 + 0.3 * back) * _u(c.rng, 0.85, 1.2) / sp if c.step.settle else 0.0
     tail = _u(c.rng, 0.0, 0.6) if c.step.settle else 0.0
