@@ -19,6 +19,8 @@ leaves the previous file, never half of one.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import logging
 import os
@@ -29,6 +31,29 @@ from typing import Any
 import numpy as np
 
 log = logging.getLogger(__name__)
+
+#: The code that makes the base classifier's training windows (the synthetic people,
+#: which have no version number): any change to it makes a new base key. The
+#: recogniser's and the features' changes are marked by their FORMAT_VERSION and
+#: FEATURES_VERSION, also in the key.
+TRAINING_CODE = ("models/human", "models/body.py")
+
+
+@functools.cache
+def code_digest(paths: tuple[str, ...] = TRAINING_CODE) -> str:
+    """SHA-256 (16 hex digits) of the Python sources under ``paths`` (relative to the
+    package root), in sorted order: the version of the code that trains the base (read
+    once per process: the code that is running, not an edit made since)."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for rel in paths:
+        p = root / rel
+        files = sorted(p.rglob("*.py")) if p.is_dir() else [p]
+        for f in files:
+            h.update(f.relative_to(root).as_posix().encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
 
 #: One taught movement in the manifest: (name, created, demonstrations).
 Taught = tuple[str, float, int]

@@ -72,21 +72,6 @@ MSR_TEST_SUBJECTS: Final[tuple[int, ...]] = (2, 4, 6, 8, 10)
 KG_RATE_HZ: Final[float] = 30.0
 #: Published cross-subject accuracy to beat on MSR Action3D (Lie group, CVPR 2014).
 MSR_BAR: Final[float] = 0.895
-# The MSR Action3D settings below were each chosen by leave-one-subject-out
-# cross-validation over the five *training* subjects (the test subjects played no
-# part); the numbers behind them are in docs/results-recognition.md.
-#: SVM regularisation on MSR Action3D.
-MSR_C: Final[float] = 0.1
-#: The DBMM's dynamic weight update on MSR Action3D.
-MSR_DYNAMIC_WEIGHTS: Final[bool] = False
-#: Feature views of the two DBMM members on MSR Action3D (blocks of
-#: :func:`models.features.feature_blocks`), so that the SVM and NB see different
-#: features and err on different windows.
-MSR_SVM_VIEW: Final[tuple[str, ...]] = ("pose_mean", "pose_std", "speed", "fourier", "covariance")
-MSR_NB_VIEW: Final[tuple[str, ...]] = ("speed", "hod")
-#: Third DBMM member on MSR Action3D: naive-Bayes nearest neighbour on per-frame Moving
-#: Pose descriptors (:mod:`models.recognition.moving_pose`).
-MSR_MOVING_POSE: Final[bool] = True
 #: The Moving Pose member on Kinder-Gator (``evaluate_kinder_gator``), with the settings
 #: chosen on MSR Action3D and every training frame kept (nothing tuned on Kinder-Gator).
 KG_MOVING_POSE: Final[bool] = True
@@ -163,18 +148,10 @@ KG_UNKNOWN_MOTIONS: Final[tuple[str, ...]] = (
 )
 #: Augmented variants per Kinder-Gator training trial (each is also mirrored).
 KG_AUGMENT: Final[int] = 2
-#: The classifier on MSR Action3D (:func:`evaluate_msr`; 15 Hz): the settings above,
-#: every other parameter the classifier's default (no mirroring, every Moving Pose
-#: frame kept).
-MSR_SETTINGS: Final[RecognitionSettings] = RecognitionSettings(
-    mirror="none",
-    C=MSR_C,
-    dynamic_weights=MSR_DYNAMIC_WEIGHTS,
-    svm_view=MSR_SVM_VIEW,
-    nb_view=MSR_NB_VIEW,
-    moving_pose=MSR_MOVING_POSE,
-    mp_codebook=0,
-)
+#: The classifier on MSR Action3D (:func:`evaluate_msr`; 15 Hz): the shipped settings
+#: (``RecognitionSettings()``, the classifier's own defaults) without mirroring, since
+#: MSR's actions are told apart by the arm that does them.
+MSR_SETTINGS: Final[RecognitionSettings] = RecognitionSettings(mirror="none")
 #: The classifier on Kinder-Gator (:func:`evaluate_kinder_gator`, the learning curve;
 #: 30 Hz): every class mirrored (each participant chose the side), ``KG_AUGMENT``
 #: variants, every Moving Pose frame kept; the MSR settings otherwise untouched.
@@ -486,10 +463,52 @@ def evaluate_msr(
         "facing normalisation: " + ("on (product default)" if facing else "off (sensor axes)")
     )
     report.sections.append(sec)
+    report.sections.append(_user_adapted_msr(clf, test, classes, bar))
     if rejection:
         _rejection_msr(report, train=train, test=test, classes=classes, make=make, bar=bar)
     report.seconds = time.perf_counter() - t0
     return report
+
+
+def _user_adapted_msr(
+    clf: MovementClassifier, test: list[_Item], classes: Sequence[str], bar: Progress
+) -> Section:
+    """The user-adapted protocol: for each test subject, their first repetition of each
+    action is confirmed (:meth:`MovementClassifier.adapt` for that subject, nothing
+    refitted) and their other repetitions are classified with it."""
+    y: list[str] = []
+    pred: list[str] = []
+    seconds: list[float] = []
+    for subject in sorted({it.subject for it in test}):
+        user = f"subject-{subject}"
+        mine = [it for it in test if it.subject == subject]
+        first: dict[str, _Item] = {}
+        rest: list[_Item] = []
+        for it in mine:
+            if it.label in first:
+                rest.append(it)
+            else:
+                first[it.label] = it
+        for it in first.values():
+            t = time.perf_counter()
+            clf.adapt(it.label, it.frames, user)
+            seconds.append(time.perf_counter() - t)
+        proba = clf.predict_proba([it.frames for it in rest], user)
+        movements = list(clf.classes_)
+        y += [it.label for it in rest]
+        pred += [movements[int(i)] for i in proba.argmax(axis=1)]
+        clf.forget_user(user)
+        bar.step(f"user-adapted: subject {subject}")
+    sec = Section(
+        "user-adapted: each test subject's first repetition of each action confirmed "
+        f"(adapt, no refit), their other {len(y)} repetitions classified"
+    )
+    sec.results.append(score("dbmm", y, pred, classes))
+    sec.notes.append(
+        f"adapting to one confirmed window: median {1000 * float(np.median(seconds)):.1f} ms, "
+        f"max {1000 * float(np.max(seconds)):.1f} ms ({len(seconds)} windows)"
+    )
+    return sec
 
 
 def _limit(items: list[_Item], n: int) -> list[_Item]:

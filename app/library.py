@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adapters.messages import MovementInfo
-from app.classifier_cache import ClassifierCache, Taught
+from app.classifier_cache import ClassifierCache, Taught, code_digest
 from app.config import AppConfig
 from app.recognition import CLASSIFIER_RATE_HZ, classifier_from_settings
 from app.store import Store, StoredMovement
@@ -266,6 +266,7 @@ class MovementLibrary:
                 "lead_in": TRAIN_LEAD_IN,
                 "duration": TRAIN_DURATION_S,
                 "builtin": builtin,
+                "code": code_digest(),
             },
             sort_keys=True,
         )

@@ -9,17 +9,16 @@ the usual cross-subject split (train subjects 1 3 5 7 9, test 2 4 6 8 10). Measu
   (DBMM: features of the whole window and of its sub-windows, both base classifiers,
   the mixture and the unknown test) — target under 5 ms;
 - ``add_class``: teaching one more movement from 3 demonstrations to that classifier,
-  and to the product's default library classifier (``app.library.train_classifier``'s
-  training: the 8 built-in movements × ``TRAIN_PER_MOVEMENT`` synthetic users, the
-  configured method and mirroring; the "punch" of :mod:`models.human` taught) — target
-  well under a second;
+  and to the shipped library's classifier (the "punch" of :mod:`models.human` taught)
+  — target well under a second;
+- ``adapt``: the shipped library adapting to one confirmed window of a child, with its
+  next answer for that child — target under 200 ms;
 - accuracy of DBMM, SVM and NB on the test subjects (closed set).
 
-The verdicts are the product's: ``classify`` and ``add_class`` of the default library's
-classifier as :func:`app.recognition.classifier_from_settings` makes it from the
-default ``recognition`` settings; the same library without the Moving Pose member (or,
-when the product default has none, with it condensed to ``CODEBOOK`` centres) is printed
-beside it, and the MSR figures (``app.evaluate.MSR_SETTINGS``) are information only.
+The verdicts are the product's: the shipped library as the daemon builds it
+(:class:`app.library.MovementLibrary`, default configuration, its classifier cache: the
+first run trains the base classifier, minutes); the MSR figures
+(``app.evaluate.MSR_SETTINGS``: the shipped settings without mirroring) are information.
 Prints one line; what it printed over time: ``docs/results-recognition.md``. Run it
 with one BLAS thread, as those measurements were::
 
@@ -40,19 +39,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from app.config import AppConfig  # noqa: E402
 from app.evaluate import MSR_SETTINGS  # noqa: E402
-from app.library import TRAIN_PER_MOVEMENT  # noqa: E402
 from app.recognition import classifier_from_settings  # noqa: E402
 from models.datasets import MSR_RATE_HZ, list_msr_action3d, read_msr_action3d  # noqa: E402
 from models.human import LIBRARY_MOVEMENTS, synthetic_dataset  # noqa: E402
 from models.recognition import MovementClassifier  # noqa: E402
 
 CLASSIFY_TARGET_MS = 5.0
-#: Codebook size of the condensed Moving Pose member measured beside a product default
-#: without the member.
-CODEBOOK = 32
 ADD_TARGET_S = 1.0
+ADAPT_TARGET_MS = 200.0
 
 
 def main() -> None:
@@ -95,14 +90,10 @@ def main() -> None:
     clf.add_class(held_out_action, new_demos)
     add_s = time.perf_counter() - t0
     lib = _library(None)
-    if lib.moving_pose:
-        other, other_name = _library({"moving_pose": False}), "without the member"
-    else:
-        other = _library({"moving_pose": True, "mp_codebook": CODEBOOK})
-        other_name = f"with the member condensed to {CODEBOOK} centres per class"
     med, p95 = statistics.median(lat), float(np.percentile(lat, 95))
     verdict = "met" if lib.classify_ms < CLASSIFY_TARGET_MS else "NOT met"
     add_verdict = "met" if lib.add_s < ADD_TARGET_S else "NOT met"
+    adapt_verdict = "met" if lib.adapt_ms < ADAPT_TARGET_MS else "NOT met"
     member = (
         f"Moving Pose member on, codebook {lib.codebook or 'off (every frame)'}"
         if lib.moving_pose
@@ -113,9 +104,9 @@ def main() -> None:
         f"windows, {lib.frames} member frames): classify {lib.classify_ms:.2f} ms/window "
         f"median (p95 {lib.p95_ms:.2f}; target < {CLASSIFY_TARGET_MS:.0f} ms: {verdict}), "
         f"add_class {lib.add_s:.2f} s from 3 demos (target < {ADD_TARGET_S:.0f} s: "
-        f"{add_verdict}), fit {lib.fit_s:.1f} s; {other_name}: classify "
-        f"{other.classify_ms:.2f} ms/window median (p95 {other.p95_ms:.2f}), add_class "
-        f"{other.add_s:.2f} s | "
+        f"{add_verdict}), adapt to a confirmed window {lib.adapt_ms:.0f} ms with the next "
+        f"answer (target < {ADAPT_TARGET_MS:.0f} ms: {adapt_verdict}), start-up "
+        f"{lib.fit_s:.1f} s | "
         f"MSR (information, not the verdict): fit {fit_s:.1f} s ({len(clf.training_size())} "
         f"actions, {sum(clf.training_size().values())} training windows), classify "
         f"{med:.2f} ms/window median (p95 {p95:.2f}), add_class {add_s:.2f} s from 3 demos "
@@ -135,39 +126,75 @@ class _LibraryTimes:
     classify_ms: float
     p95_ms: float
     add_s: float
+    adapt_ms: float
 
 
 def _library(override: dict[str, object] | None) -> _LibraryTimes:
-    """The default library's classifier (``app.recognition.classifier_from_settings`` of
-    the default ``recognition`` settings, the product default; ``override``: other
-    settings) fitted on the built-in movements' synthetic users: the median and p95
-    classify time (ms) of 48 other synthetic windows, and the seconds to teach "punch"
-    (3 demonstrations; the median of 3 tries on restored copies)."""
-    settings = AppConfig().recognition
-    windows, labels = synthetic_dataset(LIBRARY_MOVEMENTS, TRAIN_PER_MOVEMENT, rng=0)
-    lib = classifier_from_settings(settings.model_copy(update=override or {}))
-    t0 = time.perf_counter()
-    lib.fit(windows, labels)
-    fit_s = time.perf_counter() - t0
-    probe, _ = synthetic_dataset(LIBRARY_MOVEMENTS, 6, rng=7)
-    lat = _classify_ms(lib, probe)
-    demos, _ = synthetic_dataset(["punch"], 3, rng=5)
-    arrays = lib.to_arrays()
-    times = []
-    for _ in range(3):
-        c = MovementClassifier.from_arrays(arrays)
-        t0 = time.perf_counter()
-        c.add_class("punch", demos)
-        times.append(time.perf_counter() - t0)
+    """The shipped library's classifier, as the daemon builds it
+    (:class:`app.library.MovementLibrary` on the default configuration with a fresh
+    store; ``override``: other ``recognition`` settings; the base classifier comes from
+    the configured cache when it holds it, else it is trained and cached): the median and
+    p95 time (ms) of :meth:`MovementLibrary.classify` (resampling, classifier, decision)
+    on 48 synthetic windows like the real ones, the seconds to teach "punch" (3
+    demonstrations; median of 3 tries on restored copies), and the time to adapt to one
+    confirmed window including the next answer for that child (median of 8)."""
+    import tempfile
+
+    from app.config import config_from_dict
+    from app.library import MovementLibrary, training_windows
+    from app.store import Store
+
+    overrides: dict[str, object] = {"recognition": override or {}}
+    with tempfile.TemporaryDirectory(prefix="naomi-bench-") as tmp:
+        cfg = config_from_dict({**overrides, "store": {"path": f"{tmp}/naomi.db"}})
+        if override:  # another classifier: its own cache, not the shipped one's
+            cfg = config_from_dict({**overrides, "store": {"path": f"{tmp}/naomi.db"},
+                                    "library": {"cache": f"{tmp}/cache"}})  # fmt: skip
+        with Store(cfg.resolve(cfg.store.path)) as store:
+            lib = MovementLibrary(cfg, store)
+            t0 = time.perf_counter()
+            lib.setup()
+            fit_s = time.perf_counter() - t0
+            clf = lib._classifier
+            windows, labels = training_windows(LIBRARY_MOVEMENTS, seed=7)
+            pick = np.linspace(0, len(windows) - 1, 48).astype(int)  # library and background
+            probe = [windows[i] for i in pick]
+            names = [labels[i] for i in pick]
+            times = [np.arange(len(w)) / 30.0 for w in probe]
+            for w, t in zip(probe[:5], times[:5], strict=True):
+                lib.classify(w, t)
+            lat = []
+            for w, t in zip(probe, times, strict=True):
+                t1 = time.perf_counter()
+                lib.classify(w, t)
+                lat.append((time.perf_counter() - t1) * 1e3)
+            lib.set_child("bench-child")
+            adapt = []
+            mine = [(w, t, n) for w, t, n in zip(probe, times, names, strict=True)
+                    if n in clf.movements_]  # fmt: skip
+            for w, t, name in mine[:8]:
+                t1 = time.perf_counter()
+                lib.adapt(name, w, t)
+                lib.classify(w, t)
+                adapt.append(time.perf_counter() - t1)
+            demos, _ = synthetic_dataset(["punch"], 3, rng=5)
+            arrays = clf.to_arrays()
+            add = []
+            for _ in range(3):
+                c = MovementClassifier.from_arrays(arrays)
+                t1 = time.perf_counter()
+                c.add_class("punch", demos)
+                add.append(time.perf_counter() - t1)
     return _LibraryTimes(
-        moving_pose=lib.moving_pose,
-        codebook=lib.mp_codebook,
-        size=sum(lib.training_size().values()),
+        moving_pose=clf.moving_pose,
+        codebook=clf.mp_codebook,
+        size=sum(clf.training_size().values()),
         frames=len(arrays.get("moving_pose.train", ())),
         fit_s=fit_s,
         classify_ms=statistics.median(lat),
         p95_ms=float(np.percentile(lat, 95)),
-        add_s=statistics.median(times),
+        add_s=statistics.median(add),
+        adapt_ms=1e3 * statistics.median(adapt),
     )
 
 

@@ -134,7 +134,11 @@ def cases(shared: Path | None) -> list[Case]:
         "more_demos": more,
     }
     out = [
-        Case("synthetic-default", {"method": "dbmm", "random_state": 0}, **syn),
+        Case(
+            "synthetic-default",  # the defaults before the Moving Pose member was one
+            {"method": "dbmm", "random_state": 0, "moving_pose": False, "mp_codebook": 0},
+            **syn,
+        ),
         Case("synthetic-product", {"random_state": 0, **product}, **syn),
         Case(
             "synthetic-every-frame-groups",
@@ -312,7 +316,7 @@ def small_cases() -> list[Case]:
     }
     quick = {"random_state": 0, "n_augment": 1, "cv_folds": 2}
     return [
-        Case("small-two-members", quick, **syn),
+        Case("small-two-members", {**quick, "moving_pose": False}, **syn),
         Case(
             "small-product-members",
             {**quick, "mirror": "one_armed", "moving_pose": True, "mp_codebook": 16},

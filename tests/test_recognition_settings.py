@@ -26,7 +26,7 @@ def _params(**kw: object) -> dict[str, object]:
 def test_every_classifier_parameter_is_a_setting_with_the_classifier_default() -> None:
     params = set(inspect.signature(MovementClassifier).parameters) - NOT_SETTINGS
     assert params == set(RecognitionSettings.model_fields)
-    product = {"mirror": "one_armed", "moving_pose": True, "mp_codebook": 32}
+    product = {"mirror": "one_armed"}  # the classifier's default mirrors nothing
     defaults = _params()
     for name in params - set(product):
         value = RecognitionSettings.model_fields[name].default
@@ -40,17 +40,11 @@ def test_evaluation_settings_build_the_former_classifiers() -> None:
         "svm_view": ["pose_mean", "pose_std", "speed", "fourier", "covariance"],
         "nb_view": ["speed", "hod"],
     }
+    # MSR: the shipped classifier, without mirroring (the classifier's defaults)
     msr = classifier_from_settings(MSR_SETTINGS, 3, rate_hz=MSR_RATE_HZ)
-    assert msr.get_params() == _params(
-        method="dbmm",
-        random_state=3,
-        rate_hz=MSR_RATE_HZ,
-        C=0.1,
-        dynamic_weights=False,
-        moving_pose=True,
-        **views,
-    )
-    kg = dict(method="dbmm", rate_hz=30.0, mirror="all", n_augment=2, moving_pose=True)
+    assert msr.get_params() == _params(random_state=3, rate_hz=MSR_RATE_HZ)
+    assert msr.get_params() != _params(random_state=3, rate_hz=MSR_RATE_HZ, **views)
+    kg = dict(method="dbmm", rate_hz=30.0, mirror="all", n_augment=2, mp_codebook=0)
     assert KG_SETTINGS.mp_codebook == 0
     assert _kg_spec(5, True).make().get_params() == _params(random_state=5, **kg)
     standard = _kg_spec(5, False, standard=True).make().get_params()

@@ -38,6 +38,8 @@ def _mv_goodbye(c: _Ctx) -> FloatArray:
         # forearm upright, the elbow bent to make up for the upper arm's elevation
         elev = _u(g, 55, 135) * _DEG
         beta = min(max(math.pi - elev + _u(g, -25, 15) * _DEG, 35 * _DEG), 140 * _DEG)
+    elif g.random() < 0.8:
+        return _small_wave(c, q)
     else:
         # the whole arm raised, elbow only a little bent
         elev = _u(g, 95, 160) * _DEG
@@ -64,6 +66,36 @@ def _mv_goodbye(c: _Ctx) -> FloatArray:
     q[:, _P["lean_right"]] += side_sign * _u(g, 0, 5) * _DEG  # lean away from the arm
     osc[:, _P["lean_right"]] = _u(g, 0, 1.0) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
     osc[:, _P["twist_left"]] = _u(g, 0, 1.5) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
+    _turn_while_waving(c, osc)
+    return _compose(c, q, osc)
+
+
+def _small_wave(c: _Ctx, q: FloatArray) -> FloatArray:
+    """Goodbye as many adults in the Kinder-Gator recordings wave: the elbow low and
+    bent, the hand at about shoulder height or below, a small quick wave of the hand
+    (a Kinect sees the hand joint move a few centimetres), often for only part of the
+    time."""
+    g, amp, sp = c.rng, c.step.amplitude, c.step.speed
+    o = ARM_OFFSET[c.dom]
+    elev = _u(g, 20, 75) * _DEG
+    plane = _u(g, 20, 80) * _DEG
+    beta = _u(g, 70, 125) * _DEG
+    rot = rot_toward(elev, plane, [_u(g, -0.3, 0.3), 1.0, _u(g, -0.1, 0.5)])
+    center = _scaled(c.rest[o : o + 4], np.array([elev, plane, rot, beta]), amp)
+    f = min(_u(g, 0.8, 2.5) * sp, 4.0)
+    ph = 2 * math.pi * f * c.t
+    swing = _u(g, 2, 10) * _DEG * amp
+    _hold_arm(c, q, c.dom, center, 2.5)
+    osc = np.zeros_like(q)
+    w_elbow, w_rot, w_plane = g.dirichlet([2.0, 2.0, 1.0])
+    # waving all along, or in bursts (a smooth on / off a few seconds long)
+    pulse = np.sin(2 * math.pi * _u(g, 0.2, 0.4) * c.t + _u(g, 0, 2 * math.pi))
+    bursts = 1.0 if g.random() < 0.5 else 0.5 * (1.0 + np.tanh(4.0 * (pulse + 0.3)))
+    osc[:, o + 3] = swing * 1.4 * w_elbow * np.sin(ph) * bursts
+    osc[:, o + 2] = swing * 1.4 * w_rot * np.sin(ph + _u(g, -0.6, 0.6)) * bursts
+    osc[:, o + 1] = swing * 0.8 * w_plane * np.sin(ph + _u(g, -0.6, 0.6)) * bursts
+    osc[:, _P["twist_left"]] = _u(g, 0, 1.0) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
+    _turn_while_waving(c, osc)
     return _compose(c, q, osc)
 
 
@@ -91,7 +123,14 @@ def _big_wave(c: _Ctx, q: FloatArray) -> FloatArray:
     q[:, _P["lean_right"]] += side_sign * _u(g, 0, 6) * _DEG
     osc[:, _P["lean_right"]] = _u(g, 0, 3.0) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
     osc[:, _P["twist_left"]] = _u(g, 0, 4.0) * _DEG * amp * np.sin(ph + _u(g, 0, 6.3))
+    _turn_while_waving(c, osc)
     return _compose(c, q, osc)
+
+
+def _turn_while_waving(c: _Ctx, osc: FloatArray) -> None:
+    """The whole body turns slowly while waving (toward whom it waves; the children of
+    the Kinder-Gator recordings turned their hips by 10–25 degrees)."""
+    osc[:, _P["turn_left"]] += _drift(c.t, c.rng, _u(c.rng, 1, 9) * _DEG, 0.05, 0.3)
 
 
 def _mv_clapping(c: _Ctx) -> FloatArray:
@@ -264,7 +303,29 @@ def _mv_airplane(c: _Ctx) -> FloatArray:
         osc[:, _P["walk_right"]] = _drift(c.t, g, _u(g, 0.01, 0.04) * h, 0.1, 0.5)
         osc[:, _P["walk_forward"]] = _drift(c.t, g, _u(g, 0.01, 0.03) * h, 0.1, 0.5)
         osc[:, _P["turn_left"]] = _drift(c.t, g, _u(g, 5, 25) * _DEG, 0.1, 0.4)
+    elif g.random() < 0.35:
+        _fly_around(c, osc)
     return _compose(c, q, osc)
+
+
+def _fly_around(c: _Ctx, osc: FloatArray) -> None:
+    """The plane flies around the room (as several adults in the Kinder-Gator
+    recordings did): steps with the knees lifted in turn, the whole body turning by up
+    to a quarter turn and moving a few tens of centimetres."""
+    g, sp = c.rng, c.step.speed
+    h = c.body.height_m
+    f = _u(g, 0.7, 1.8) * sp  # strides per second
+    phase = 2 * math.pi * f * c.t + _u(g, 0, 2 * math.pi)
+    on = np.clip((c.t - c.t[0] - _u(g, 0.3, 1.2)) / 0.5, 0.0, 1.0)  # after taking off
+    lift = _u(g, 5, 35) * _DEG
+    for side, s in _SIDES:
+        up = np.maximum(s * np.sin(phase), 0.0) * on
+        osc[:, _P[f"{side}_leg_free"]] += np.clip(4.0 * up, 0.0, 1.0)
+        osc[:, _P[f"{side}_leg_lift"]] += lift * up**1.2
+        osc[:, _P[f"knee_{side}"]] += 1.25 * lift * up**1.2
+    osc[:, _P["walk_right"]] += _drift(c.t, g, _u(g, 0.03, 0.15) * h, 0.1, 0.4) * on
+    osc[:, _P["walk_forward"]] += _drift(c.t, g, _u(g, 0.03, 0.12) * h, 0.1, 0.4) * on
+    osc[:, _P["turn_left"]] += _drift(c.t, g, _u(g, 25, 90) * _DEG, 0.05, 0.3) * on
 
 
 def _mv_calibration_pose(c: _Ctx) -> FloatArray:

@@ -230,8 +230,8 @@ class MovementClassifier:
         nb_pooling: float = 0.8,
         svm_view: Sequence[str] | None = None,
         nb_view: Sequence[str] | None = None,
-        moving_pose: bool = False,
-        mp_codebook: int = 0,
+        moving_pose: bool = True,
+        mp_codebook: int = 32,
         mp_novelty: bool = False,
     ) -> None:
         if method not in ("dbmm", "svm", "nb"):
