@@ -9,6 +9,7 @@ This module imports nothing of the project, so any outside program can use it al
 from __future__ import annotations
 
 import math
+import unicodedata
 from collections.abc import Mapping
 from typing import Annotated, Any, Final, Literal
 
@@ -80,6 +81,10 @@ STATES: Final[tuple[str, ...]] = (
     "kinesthetic",
     "stopped",
     "confirm",
+    # the copy-me game (issue 15): the robot shows, the child copies, the copy is scored
+    "game_show",
+    "game_copy",
+    "game_score",
 )
 
 #: The command intents (ARCHITECTURE.md §4); part of the contract.
@@ -97,6 +102,8 @@ INTENTS: Final[tuple[str, ...]] = (
     "no",
     "freeze",
     "resume",
+    "play",
+    "stop_game",
 )
 
 #: Event kinds published on ``events``.
@@ -119,6 +126,10 @@ EVENT_KINDS: Final[tuple[str, ...]] = (
     "heard",
     "robot_link",
     "demo_rejected",
+    "child",
+    "game_started",
+    "game_score",
+    "game_ended",
 )
 
 #: Largest accepted payload in bytes (``robot/motion`` has its own, larger limit).
@@ -331,6 +342,9 @@ class StateChanged(Message):
         "kinesthetic",
         "stopped",
         "confirm",
+        "game_show",
+        "game_copy",
+        "game_score",
     ]
     previous: str
     trigger: str
@@ -388,6 +402,9 @@ class Status(Message):
     movements: list[str]
     estop: bool = False
     doing: str | None = None
+    #: The child profile of the current session (None: no child chosen) and the session.
+    child: str | None = None
+    session: int | None = None
 
 
 class MovementInfo(Message):
@@ -404,6 +421,131 @@ class MovementInfo(Message):
     trajectory: list[list[float]]
     variance: list[list[float]]
     provenance: dict[str, Any] = Field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- children, sessions
+
+
+#: Longest child id (characters).
+MAX_CHILD_ID: Final[int] = 32
+
+
+def validate_child_id(value: object) -> str:
+    """Return ``value`` if it is a child profile id, else raise ``ValueError`` saying why.
+
+    A short id or nickname (no other personal data is needed): 1 to
+    :data:`MAX_CHILD_ID` characters, each a lower-case letter of any alphabet, a digit,
+    ``_`` or ``-``, the first a letter or a digit (``ana``, ``joão-2``, ``p07``); in
+    Unicode NFC. It is safe as a Zenoh key chunk and a file name.
+    """
+    if not isinstance(value, str):
+        raise ValueError(f"child id must be a string, got {type(value).__name__}")
+    if not value:
+        raise ValueError("child id is empty")
+    if len(value) > MAX_CHILD_ID:
+        raise ValueError(
+            f"child id {value[:40]!r} is {len(value)} characters long; at most {MAX_CHILD_ID}"
+        )
+    for ch in value:
+        ok = ch in "_-" or ch.isdigit() or (ch.isalpha() and ch == ch.lower())
+        if not ok or not ch.isprintable() or ch.isspace():
+            raise ValueError(
+                f"child id {value!r} contains {ch!r}: an id is lower-case letters, digits, "
+                "'_' and '-' (e.g. ana or p07)"
+            )
+    if value[0] in "_-":
+        raise ValueError(f"child id {value!r} must start with a letter or a digit")
+    if unicodedata.normalize("NFC", value) != value:
+        raise ValueError(f"child id {value!r} is not in Unicode normal form NFC")
+    return value
+
+
+ChildId = Annotated[str, AfterValidator(validate_child_id)]
+Arm = Literal["left", "right"]
+
+
+class ChildSummary(Message):
+    """A child profile with how many sessions it has and when the last one began."""
+
+    id: str
+    display_name: str | None = None
+    birth_year: int | None = None
+    dominant_arm: Arm | None = None
+    notes: str | None = None
+    sessions: int = 0
+    last_session: float | None = None
+
+
+class SessionSummary(Message):
+    """One session (the daemon's run for one child, or without one): when, and how many
+    events, recognitions, questions ("Is it …?"), lessons, reproductions and games."""
+
+    id: int
+    child: str | None = None
+    started: float
+    ended: float | None = None
+    events: int = 0
+    recognised: int = 0
+    asked: int = 0
+    taught: int = 0
+    reproduced: int = 0
+    games: int = 0
+
+
+class ChildList(Message):
+    """Answer of ``children``."""
+
+    children: list[ChildSummary]
+
+
+class ChildDetail(Message):
+    """Answer of ``children/<id>``: the profile and its sessions, newest first."""
+
+    child: ChildSummary
+    sessions: list[SessionSummary]
+
+
+class SessionList(Message):
+    """Answer of ``sessions`` (``?child=ID`` filters): newest first, at most 200."""
+
+    sessions: list[SessionSummary]
+
+
+class SessionDetail(Message):
+    """Answer of ``sessions/<id>``: the summary, the measures (range of motion per arm,
+    time moving, movements performed, similarities; see ``app.measures``) and the
+    copy-me scores."""
+
+    session: SessionSummary
+    measures: dict[str, Any]
+    game_scores: list[dict[str, Any]]
+
+
+class Report(Message):
+    """Answer of ``report/<child>``: the progress report as one HTML document (figures
+    embedded as ``data:`` URIs)."""
+
+    child: str
+    html: str
+
+
+class SetChild(Message):
+    """``control/child``: the profile of the child who plays from now on (a new session
+    begins for them). The profile must exist."""
+
+    t: Time = 0.0
+    child: ChildId
+
+
+class AddChild(Message):
+    """``control/child/add``: create a child profile."""
+
+    t: Time = 0.0
+    id: ChildId
+    display_name: str | None = Field(default=None, max_length=64)
+    birth_year: int | None = Field(default=None, ge=1900, le=2100)
+    dominant_arm: Arm | None = None
+    notes: str | None = Field(default=None, max_length=2000)
 
 
 # --------------------------------------------------------------------------- keys
@@ -424,6 +566,11 @@ SUFFIX_ERRORS: Final = "errors"
 SUFFIX_STATUS: Final = "status"
 SUFFIX_MOVEMENTS: Final = "movements"
 SUFFIX_ALIVE: Final = "alive"
+SUFFIX_CHILD: Final = "control/child"
+SUFFIX_ADD_CHILD: Final = "control/child/add"
+SUFFIX_CHILDREN: Final = "children"
+SUFFIX_SESSIONS: Final = "sessions"
+SUFFIX_REPORT: Final = "report"
 
 #: Every published key suffix and the model of its payload.
 PAYLOADS: Final[Mapping[str, type[Message]]] = {
@@ -440,6 +587,8 @@ PAYLOADS: Final[Mapping[str, type[Message]]] = {
     SUFFIX_FSM_STATE: StateChanged,
     SUFFIX_EVENTS: Event,
     SUFFIX_ERRORS: InputRejected,
+    SUFFIX_CHILD: SetChild,
+    SUFFIX_ADD_CHILD: AddChild,
 }
 
 

@@ -149,12 +149,13 @@ class BusSpeech:
         self._ids = itertools.count(1)
         self.said: list[str] = []
 
-    def say(self, line_id: str, **fields: Any) -> None:
+    def say(self, line_id: str, **fields: Any) -> str:
         text = self.lines.text(line_id, **fields)
         self.said.append(line_id)
         self.bus.publish(
             SUFFIX_SAY, Say(text=text, lang=self.lang, id=f"{line_id}-{next(self._ids)}")
         )
+        return text
 
 
 class EventLog(Protocol):
@@ -180,20 +181,30 @@ class BusEmitter:
 
     def state_changed(self, state: str, previous: str, trigger: str) -> None:
         self.state = state
+        t = time.time()
+        if self.log_sink is not None:  # the session log keeps the path (kind "state")
+            try:
+                self.log_sink.log_event(
+                    t, "state", {"state": state, "previous": previous, "trigger": trigger}
+                )
+            except Exception:
+                log.exception("could not log the state change to %s", state)
         self.bus.publish(
             SUFFIX_FSM_STATE,
-            StateChanged(t=time.time(), state=state, previous=previous, trigger=trigger),
+            StateChanged(t=t, state=state, previous=previous, trigger=trigger),
         )
         log.info("state %s -> %s (%s)", previous, state, trigger)
 
     def event(self, kind: str, **fields: Any) -> None:
+        """Publish an event, logged first: an event anyone saw is in the session log
+        (it survives a ``kill -9`` right after)."""
         if kind == "resumed" and self.gate is not None:
             self.gate.release()
         t = time.time()
-        self.bus.publish(SUFFIX_EVENTS, Event(t=t, kind=kind, **fields))
-        log.info("event %s %s", kind, fields)
         if self.log_sink is not None:
             try:
                 self.log_sink.log_event(t, kind, fields)
             except Exception:
                 log.exception("could not log event %s", kind)
+        self.bus.publish(SUFFIX_EVENTS, Event(t=t, kind=kind, **fields))
+        log.info("event %s %s", kind, fields)

@@ -31,14 +31,28 @@ Lifecycle (as every component): ``Store(path)`` stores the configuration only;
 one was begun) and closes every connection. ``Store(path, readonly=True)`` never
 creates or changes anything (the CLI's ``list``/``show``/``export``).
 
-Schema (version 1)::
+Schema (version 2; a version-1 file is upgraded in place when opened for writing)::
 
     movements(name PK, source, space, columns JSON, rate_hz, created, provenance JSON,
               signature_keys JSON, frames, n_demos)
     signature_arrays(movement → movements.name, key, npy, sha256)   PK (movement, key)
     demos(movement → movements.name, idx 0.., frames, npy, sha256)  PK (movement, idx)
-    sessions(id, started, stopped NULL while running or after a crash, info JSON)
-    events(id, session → sessions.id NULL, t, kind, fields JSON)    index on t
+    sessions(id, started, stopped NULL while running or after a crash, info JSON,
+             child → children.id NULL)
+    events(id, session → sessions.id NULL, t, kind, fields JSON)    index on t, session
+    -- version 2: children and what is recorded of their sessions
+    children(id PK, display_name, birth_year, dominant_arm 'left'|'right', notes, created)
+    skeleton_chunks(id, session → sessions.id, t0, t1, n, times npy (n,) float64,
+                    src_times npy (n,) float64, frames npy (n, 15, 3) float32)
+    robot_chunks(id, session → sessions.id, t0, t1, n, names JSON, times npy (n,),
+                 angles npy (n, len(names)) float32)
+    adaptations(id, child → children.id, movement, t (confirmed, Unix s),
+                frames npy (T, 15, 3) float32, times npy (T,) float64 NULL)
+
+A child's sessions hold the events, the skeleton stream at a reduced rate (about
+10 Hz, written in chunks of about a second by :class:`app.sessions.SessionKeeper`) and
+the robot's joint states; a movement taught by a child names them in its provenance
+(``"child": id``). :meth:`Store.delete_child` removes all of it in one transaction.
 
 This module also defines the movement **exchange file** (``naomi movements
 export/import``): see :func:`write_movement_file`.
@@ -68,13 +82,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adapters.base import NaomiError
+from adapters.messages import validate_child_id
 from fsm.commands import validate_name
 from models.nao import JOINTS as NAO_JOINTS
 
 # --------------------------------------------------------------------------- constants
 
 #: Schema version written to ``PRAGMA user_version``.
-SCHEMA_VERSION: Final[int] = 1
+SCHEMA_VERSION: Final[int] = 2
 #: ``PRAGMA application_id`` of a naomi store (ASCII "naom").
 APPLICATION_ID: Final[int] = 0x6E616F6D
 
@@ -124,6 +139,14 @@ class MovementExistsError(StoreError):
 
 class MovementNotFoundError(StoreError):
     """``rename`` of a movement that is not stored."""
+
+
+class ChildExistsError(StoreError):
+    """``add_child``/``rename_child`` to an id that is already a profile."""
+
+
+class ChildNotFoundError(StoreError):
+    """A child id that has no profile."""
 
 
 # --------------------------------------------------------------------------- records
@@ -189,12 +212,78 @@ class LoggedEvent:
 
 @dataclass(frozen=True)
 class SessionRecord:
-    """One daemon session; ``stopped`` is None while it runs (or if it crashed)."""
+    """One daemon session; ``stopped`` is None while it runs (or if it crashed);
+    ``child`` the profile it belongs to (None: no child was chosen)."""
 
     id: int
     started: float
     stopped: float | None
     info: dict[str, Any] = field(default_factory=dict)
+    child: str | None = None
+
+
+@dataclass(frozen=True)
+class ChildRecord:
+    """A child profile: a short id (or nickname) and, optionally, a display name, the
+    birth year, the dominant arm and free notes; ``sessions`` and ``last_session``
+    (the start of the newest, Unix seconds) are counted from the session log."""
+
+    id: str
+    display_name: str | None
+    birth_year: int | None
+    dominant_arm: Literal["left", "right"] | None
+    notes: str | None
+    created: float
+    sessions: int = 0
+    last_session: float | None = None
+
+
+@dataclass(frozen=True)
+class ChildFootprint:
+    """What the store holds of one child (what :meth:`Store.delete_child` removes)."""
+
+    sessions: int
+    events: int
+    skeleton_frames: int
+    robot_states: int
+    adaptations: int
+    movements: tuple[str, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class Adaptation:
+    """A window that ``child`` confirmed to be ``movement`` (recognition adapts to the
+    child from these): ``frames`` (T, 15, 3) float32 metres (NaN = not tracked), ``t``
+    when it was confirmed (Unix seconds); ``times`` (T,) the frames' own seconds if
+    they were given (else None); ``id`` its row in the store."""
+
+    child: str
+    movement: str
+    frames: NDArray[np.float32]
+    t: float
+    times: NDArray[np.float64] | None = None
+    id: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class SkeletonStream:
+    """A session's recorded skeleton: ``frames`` (N, 15, 3) float32 metres (NaN = not
+    tracked), ``times`` (N,) wall-clock arrival (Unix seconds, the clock of the
+    events), ``src_times`` (N,) the sender's ``t``."""
+
+    frames: NDArray[np.float32]
+    times: NDArray[np.float64]
+    src_times: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class RobotStream:
+    """A session's recorded robot joint states: ``angles`` (N, len(names)) float32
+    radians (NaN where a chunk did not carry a joint) at ``times`` (N,) Unix seconds."""
+
+    names: tuple[str, ...]
+    times: NDArray[np.float64]
+    angles: NDArray[np.float32]
 
 
 # --------------------------------------------------------------------------- arrays
@@ -398,6 +487,52 @@ CREATE TABLE events (
 CREATE INDEX events_by_time ON events(t, id);
 """
 
+#: What version 2 adds to version 1 (applied on creation and when upgrading a v1 file).
+_SCHEMA_V2_ADD: Final[str] = """
+CREATE TABLE children (
+    id            TEXT PRIMARY KEY,
+    display_name  TEXT,
+    birth_year    INTEGER,
+    dominant_arm  TEXT CHECK (dominant_arm IN ('left', 'right')),
+    notes         TEXT,
+    created       REAL NOT NULL
+) STRICT;
+ALTER TABLE sessions ADD COLUMN child TEXT REFERENCES children(id);
+CREATE INDEX sessions_by_child ON sessions(child, id);
+CREATE INDEX events_by_session ON events(session, id);
+CREATE TABLE skeleton_chunks (
+    id         INTEGER PRIMARY KEY,
+    session    INTEGER NOT NULL REFERENCES sessions(id),
+    t0         REAL NOT NULL,
+    t1         REAL NOT NULL,
+    n          INTEGER NOT NULL CHECK (n >= 1),
+    times      BLOB NOT NULL,
+    src_times  BLOB NOT NULL,
+    frames     BLOB NOT NULL
+) STRICT;
+CREATE INDEX skeleton_by_session ON skeleton_chunks(session, t0);
+CREATE TABLE robot_chunks (
+    id       INTEGER PRIMARY KEY,
+    session  INTEGER NOT NULL REFERENCES sessions(id),
+    t0       REAL NOT NULL,
+    t1       REAL NOT NULL,
+    n        INTEGER NOT NULL CHECK (n >= 1),
+    names    TEXT NOT NULL,
+    times    BLOB NOT NULL,
+    angles   BLOB NOT NULL
+) STRICT;
+CREATE INDEX robot_by_session ON robot_chunks(session, t0);
+CREATE TABLE adaptations (
+    id        INTEGER PRIMARY KEY,
+    child     TEXT NOT NULL REFERENCES children(id),
+    movement  TEXT NOT NULL,
+    t         REAL NOT NULL,
+    frames    BLOB NOT NULL,
+    times     BLOB
+) STRICT;
+CREATE INDEX adaptations_by_child ON adaptations(child, id);
+"""
+
 _CORRUPT_HINT: Final[str] = (
     "it is damaged or not a naomi store; move it aside (the daemon then creates a new "
     "one) or restore a backup"
@@ -422,6 +557,8 @@ class Store:
         self._conns: list[tuple[weakref.ref[threading.Thread], sqlite3.Connection]] = []
         self._open = False
         self._session: int | None = None
+        #: The schema version of the open file (a read-only v1 file stays v1).
+        self._version = SCHEMA_VERSION
 
     # ---------------------------------------------------------------- lifecycle
 
@@ -544,10 +681,31 @@ class Store:
                 self._create_schema(conn)
                 return
             self._check_header(version, app_id)
+            self._version = version
             if not self.readonly:
                 mode = conn.execute("PRAGMA journal_mode = WAL").fetchone()[0]
                 if str(mode).lower() != "wal":
                     raise StoreError(f"{self.path}: cannot switch to WAL mode (got {mode})")
+                if version < SCHEMA_VERSION:
+                    self._upgrade(conn)
+
+    def _upgrade(self, conn: sqlite3.Connection) -> None:
+        """Upgrade a version-1 file to version 2 in one transaction (another process
+        may have done it meanwhile)."""
+        conn.execute("BEGIN IMMEDIATE")
+        try:
+            version = int(conn.execute("PRAGMA user_version").fetchone()[0])
+            if version == 1:
+                for stmt in _SCHEMA_V2_ADD.split(";"):
+                    if stmt.strip():
+                        conn.execute(stmt)
+                conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            conn.execute("COMMIT")
+        except BaseException:
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")
+            raise
+        self._version = SCHEMA_VERSION
 
     def _check_header(self, version: int, app_id: int) -> None:
         if app_id != APPLICATION_ID:
@@ -579,7 +737,7 @@ class Store:
                 app_id = int(conn.execute("PRAGMA application_id").fetchone()[0])
                 self._check_header(version, app_id)
                 return
-            for stmt in _SCHEMA_V1.split(";"):
+            for stmt in (_SCHEMA_V1 + _SCHEMA_V2_ADD).split(";"):
                 if stmt.strip():
                     conn.execute(stmt)
             conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
@@ -817,15 +975,54 @@ class Store:
 
     # ---------------------------------------------------------------- session log
 
-    def begin_session(self, info: Mapping[str, Any] | None = None, t: float | None = None) -> int:
-        """Start a session (the daemon calls this once at start); later events carry
-        its id. Returns the id. ``info``: JSON-serialisable (config digest, version…)."""
+    def begin_session(
+        self,
+        info: Mapping[str, Any] | None = None,
+        t: float | None = None,
+        *,
+        child: str | None = None,
+    ) -> int:
+        """Start a session (the daemon calls this at start, and again when the child
+        changes: :meth:`switch_session`); later events carry its id. Returns the id.
+        ``info``: JSON-serialisable (config digest, version…); ``child``: the profile it
+        belongs to (:class:`ChildNotFoundError` if there is none)."""
         started = time.time() if t is None else float(t)
         info_json = _to_json(dict(info or {}), "session info", lenient=True)
+        if child is not None:
+            child = validate_child_id(child)
         with self._write("begin a session") as conn:
+            if child is not None:
+                self._require_child(conn, child)
+                cur = conn.execute(
+                    "INSERT INTO sessions (started, stopped, info, child) VALUES (?, NULL, ?, ?)",
+                    (started, info_json, child),
+                )
+            else:
+                cur = conn.execute(
+                    "INSERT INTO sessions (started, stopped, info) VALUES (?, NULL, ?)",
+                    (started, info_json),
+                )
+            sid = int(cast(int, cur.lastrowid))
+        self._session = sid
+        return sid
+
+    def switch_session(
+        self, info: Mapping[str, Any] | None = None, *, child: str | None = None
+    ) -> int:
+        """End the current session and begin one for ``child`` in one transaction (no
+        event falls between the two); returns the new id."""
+        if child is not None:
+            child = validate_child_id(child)
+        now = time.time()
+        info_json = _to_json(dict(info or {}), "session info", lenient=True)
+        with self._write("change the session") as conn:
+            if child is not None:
+                self._require_child(conn, child)
+            if self._session is not None:
+                conn.execute("UPDATE sessions SET stopped = ? WHERE id = ?", (now, self._session))
             cur = conn.execute(
-                "INSERT INTO sessions (started, stopped, info) VALUES (?, NULL, ?)",
-                (started, info_json),
+                "INSERT INTO sessions (started, stopped, info, child) VALUES (?, NULL, ?, ?)",
+                (now, info_json, child),
             )
             sid = int(cast(int, cur.lastrowid))
         self._session = sid
@@ -896,21 +1093,392 @@ class Store:
             out.append(LoggedEvent(eid, session, t, k, f if isinstance(f, dict) else {"value": f}))
         return out
 
-    def sessions(self, limit: int = 100) -> list[SessionRecord]:
-        """The most recent ``limit`` sessions, oldest first."""
+    def sessions(
+        self, limit: int = 100, *, child: str | None = None
+    ) -> list[SessionRecord]:
+        """The most recent ``limit`` sessions (of ``child`` only, if given), oldest first."""
+        child_col = "child" if self._version >= 2 else "NULL"
+        sql = f"SELECT id, started, stopped, info, {child_col} FROM sessions"
+        params: list[Any] = []
+        if child is not None:
+            if self._version < 2:
+                return []
+            sql += " WHERE child = ?"
+            params.append(child)
+        sql += " ORDER BY id DESC LIMIT ?"
         with self._read("read the sessions") as conn:
-            rows = conn.execute(
-                "SELECT id, started, stopped, info FROM sessions ORDER BY id DESC LIMIT ?",
-                (int(limit),),
-            ).fetchall()
-        out = []
-        for sid, started, stopped, info in reversed(rows):
-            try:
-                d = json.loads(info)
-            except ValueError:
-                d = {"_unreadable": info}
-            out.append(SessionRecord(sid, started, stopped, d if isinstance(d, dict) else {}))
+            rows = conn.execute(sql, (*params, int(limit))).fetchall()
+        return [_session_record(r) for r in reversed(rows)]
+
+    def session_record(self, session: int) -> SessionRecord | None:
+        """One session by id (None if there is none)."""
+        child_col = "child" if self._version >= 2 else "NULL"
+        with self._read("read a session") as conn:
+            row = conn.execute(
+                f"SELECT id, started, stopped, info, {child_col} FROM sessions WHERE id = ?",
+                (int(session),),
+            ).fetchone()
+        return _session_record(row) if row is not None else None
+
+    def session_events(self, session: int, *, kind: str | None = None) -> list[LoggedEvent]:
+        """Every event of one session (of one ``kind``, if given), in order."""
+        sql = "SELECT id, session, t, kind, fields FROM events WHERE session = ?"
+        params: list[Any] = [int(session)]
+        if kind is not None:
+            sql += " AND kind = ?"
+            params.append(kind)
+        with self._read("read a session's events") as conn:
+            rows = conn.execute(sql + " ORDER BY id", params).fetchall()
+        return [_logged_event(r) for r in rows]
+
+    def event_counts(self, sessions: Sequence[int]) -> dict[int, dict[str, int]]:
+        """For each session id: how many events of each kind it has."""
+        out: dict[int, dict[str, int]] = {int(s): {} for s in sessions}
+        if not out:
+            return out
+        marks = ",".join("?" * len(out))
+        with self._read("count a session's events") as conn:
+            for sid, kind, n in conn.execute(
+                f"SELECT session, kind, count(*) FROM events WHERE session IN ({marks}) "
+                "GROUP BY session, kind",
+                list(out),
+            ):
+                out[int(sid)][str(kind)] = int(n)
         return out
+
+    # ---------------------------------------------------------------- children
+
+    def _require_child(self, conn: sqlite3.Connection, child: str) -> None:
+        if conn.execute("SELECT 1 FROM children WHERE id = ?", (child,)).fetchone() is None:
+            raise ChildNotFoundError(
+                f"no child profile {child!r} (add it with `naomi children add {child}`)"
+            )
+
+    def add_child(
+        self,
+        child: str,
+        *,
+        display_name: str | None = None,
+        birth_year: int | None = None,
+        dominant_arm: str | None = None,
+        notes: str | None = None,
+    ) -> ChildRecord:
+        """Create a child profile. ``child``: the id (:func:`adapters.messages.
+        validate_child_id`); the rest optional. Raises ValueError naming a bad field,
+        :class:`ChildExistsError` if the id is taken."""
+        child = validate_child_id(child)
+        display_name = _optional_text(display_name, "display_name", 64)
+        notes = _optional_text(notes, "notes", 2000)
+        if birth_year is not None and (
+            isinstance(birth_year, bool) or not isinstance(birth_year, int)
+            or not 1900 <= birth_year <= 2100
+        ):
+            raise ValueError(f"birth_year must be a year between 1900 and 2100, got {birth_year!r}")
+        if dominant_arm not in (None, "left", "right"):
+            raise ValueError(f"dominant_arm must be 'left' or 'right', got {dominant_arm!r}")
+        created = time.time()
+        with self._write(f"add child {child!r}") as conn:
+            if conn.execute("SELECT 1 FROM children WHERE id = ?", (child,)).fetchone():
+                raise ChildExistsError(f"a child profile {child!r} already exists")
+            conn.execute(
+                "INSERT INTO children (id, display_name, birth_year, dominant_arm, notes, "
+                "created) VALUES (?,?,?,?,?,?)",
+                (child, display_name, birth_year, dominant_arm, notes, created),
+            )
+        return ChildRecord(child, display_name, birth_year,
+                           cast("Literal['left', 'right'] | None", dominant_arm), notes, created)
+
+    def child(self, child: str) -> ChildRecord | None:
+        """The profile ``child`` (None if there is none)."""
+        found = self.children(only=child)
+        return found[0] if found else None
+
+    def children(self, *, only: str | None = None) -> list[ChildRecord]:
+        """Every child profile (or only ``only``), sorted by id, with session counts."""
+        if self._version < 2:
+            return []
+        sql = (
+            "SELECT c.id, c.display_name, c.birth_year, c.dominant_arm, c.notes, c.created, "
+            "count(s.id), max(s.started) FROM children c LEFT JOIN sessions s ON s.child = c.id"
+        )
+        params: list[Any] = []
+        if only is not None:
+            sql += " WHERE c.id = ?"
+            params.append(only)
+        sql += " GROUP BY c.id ORDER BY c.id"
+        with self._read("list the children") as conn:
+            rows = conn.execute(sql, params).fetchall()
+        return [
+            ChildRecord(r[0], r[1], r[2], r[3], r[4], float(r[5]), int(r[6]),
+                        None if r[7] is None else float(r[7]))
+            for r in rows
+        ]
+
+    def rename_child(self, old: str, new: str) -> None:
+        """Give the profile ``old`` the id ``new``: its sessions, adaptations and the
+        movements it taught follow (one transaction). Raises
+        :class:`ChildNotFoundError` / :class:`ChildExistsError`."""
+        old = validate_child_id(old)
+        new = validate_child_id(new)
+        with self._write(f"rename child {old!r} to {new!r}") as conn:
+            self._require_child(conn, old)
+            if old == new:
+                return
+            if conn.execute("SELECT 1 FROM children WHERE id = ?", (new,)).fetchone():
+                raise ChildExistsError(f"a child profile {new!r} already exists")
+            conn.execute(
+                "INSERT INTO children (id, display_name, birth_year, dominant_arm, notes, "
+                "created) SELECT ?, display_name, birth_year, dominant_arm, notes, created "
+                "FROM children WHERE id = ?",
+                (new, old),
+            )
+            conn.execute("UPDATE sessions SET child = ? WHERE child = ?", (new, old))
+            conn.execute("UPDATE adaptations SET child = ? WHERE child = ?", (new, old))
+            conn.execute(
+                "UPDATE movements SET provenance = json_set(provenance, '$.child', ?) "
+                "WHERE json_extract(provenance, '$.child') = ?",
+                (new, old),
+            )
+            conn.execute("DELETE FROM children WHERE id = ?", (old,))
+
+    def child_movements(self, child: str) -> list[str]:
+        """The movements taught by ``child`` (their provenance names the child)."""
+        with self._read("list a child's movements") as conn:
+            return [
+                r[0]
+                for r in conn.execute(
+                    "SELECT name FROM movements WHERE json_extract(provenance, '$.child') = ? "
+                    "ORDER BY name",
+                    (child,),
+                )
+            ]
+
+    def child_footprint(self, child: str) -> ChildFootprint:
+        """How much the store holds of ``child`` (:class:`ChildNotFoundError` if none)."""
+        child = validate_child_id(child)
+        with self._read(f"count what is stored of child {child!r}") as conn:
+            self._require_child(conn, child)
+            return _footprint(conn, child)
+
+    def delete_child(self, child: str) -> ChildFootprint:
+        """Delete the profile ``child`` and everything of it, in one transaction: its
+        sessions with their events, skeleton and robot recordings, its adaptation data
+        and the movements it taught (with their demonstrations). Returns what was
+        deleted. Raises :class:`ChildNotFoundError`.
+
+        The deleted content is overwritten in the file (``secure_delete``) and the
+        write-ahead log is checkpointed and truncated, so the child's data does not
+        linger in free pages (unless another process holds an old snapshot open at
+        that moment: then the log is emptied by a later checkpoint)."""
+        child = validate_child_id(child)
+        conn = self._conn()
+        with self._errors("delete a child"):
+            previous = int(conn.execute("PRAGMA secure_delete").fetchone()[0])
+            conn.execute("PRAGMA secure_delete = ON")
+        try:
+            gone = self._delete_child_rows(child)
+            with self._errors("checkpoint after deleting a child"):
+                conn.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()
+        finally:
+            with self._errors("delete a child"):
+                conn.execute(f"PRAGMA secure_delete = {previous}")
+        if self._session is not None and self.session_record(self._session) is None:
+            self._session = None  # this process's session was the child's
+        return gone
+
+    def _delete_child_rows(self, child: str) -> ChildFootprint:
+        with self._write(f"delete child {child!r}") as conn:
+            self._require_child(conn, child)
+            gone = _footprint(conn, child)
+            sessions = "SELECT id FROM sessions WHERE child = ?"
+            for table in ("events", "skeleton_chunks", "robot_chunks"):
+                conn.execute(f"DELETE FROM {table} WHERE session IN ({sessions})", (child,))
+            conn.execute("DELETE FROM sessions WHERE child = ?", (child,))
+            conn.execute("DELETE FROM adaptations WHERE child = ?", (child,))
+            for name in gone.movements:
+                _delete_rows(conn, name)
+            conn.execute("DELETE FROM children WHERE id = ?", (child,))
+        return gone
+
+    # ---------------------------------------------------------------- recordings
+
+    def append_skeleton(
+        self,
+        session: int,
+        times: NDArray[Any],
+        src_times: NDArray[Any],
+        frames: NDArray[Any],
+    ) -> None:
+        """Append a chunk of a session's skeleton stream: ``frames`` (n, 15, 3) metres
+        (NaN = not tracked; stored as float32), ``times`` (n,) arrival Unix seconds,
+        ``src_times`` (n,) the sender's clock. Committed when it returns."""
+        t = np.asarray(times, dtype=np.float64)
+        src = np.asarray(src_times, dtype=np.float64)
+        f = np.asarray(frames, dtype=np.float32)
+        n = t.shape[0] if t.ndim == 1 else -1
+        if n < 1 or src.shape != (n,) or f.shape != (n, 15, 3):
+            raise ValueError(
+                f"a skeleton chunk needs times (n,), src_times (n,) and frames (n, 15, 3) "
+                f"with n >= 1; got {t.shape}, {src.shape}, {f.shape}"
+            )
+        if not (np.isfinite(t).all() and np.isfinite(src).all()):
+            raise ValueError("skeleton chunk times must be finite")
+        with self._write("record the skeleton") as conn:
+            conn.execute(
+                "INSERT INTO skeleton_chunks (session, t0, t1, n, times, src_times, frames) "
+                "VALUES (?,?,?,?,?,?,?)",
+                (int(session), float(t[0]), float(t[-1]), n, encode_array(t), encode_array(src),
+                 encode_array(f)),
+            )
+
+    def skeleton(self, session: int) -> SkeletonStream:
+        """A session's recorded skeleton stream, in time order (possibly empty)."""
+        if self._version < 2:
+            return _empty_skeleton()
+        with self._read("read a session's skeleton") as conn:
+            rows = conn.execute(
+                "SELECT times, src_times, frames FROM skeleton_chunks WHERE session = ? "
+                "ORDER BY t0, id",
+                (int(session),),
+            ).fetchall()
+        if not rows:
+            return _empty_skeleton()
+        try:
+            times = np.concatenate([decode_array(r[0], "skeleton times") for r in rows])
+            src = np.concatenate([decode_array(r[1], "skeleton src_times") for r in rows])
+            frames = np.concatenate([decode_array(r[2], "skeleton frames") for r in rows])
+        except ValueError as err:
+            raise CorruptStoreError(f"{self.path}: session {session}'s skeleton: {err}") from err
+        return SkeletonStream(frames.astype(np.float32), times.astype(np.float64),
+                              src.astype(np.float64))
+
+    def append_robot_states(
+        self, session: int, names: Sequence[str], times: NDArray[Any], angles: NDArray[Any]
+    ) -> None:
+        """Append a chunk of a session's robot joint states: ``angles`` (n, len(names))
+        radians at ``times`` (n,) Unix seconds. Committed when it returns."""
+        cols = check_columns(names, "joint")
+        t = np.asarray(times, dtype=np.float64)
+        a = np.asarray(angles, dtype=np.float32)
+        n = t.shape[0] if t.ndim == 1 else -1
+        if n < 1 or a.shape != (n, len(cols)) or not np.isfinite(t).all():
+            raise ValueError(
+                f"a robot chunk needs finite times (n,) and angles (n, {len(cols)}) with "
+                f"n >= 1; got {t.shape} and {a.shape}"
+            )
+        with self._write("record the robot's joint states") as conn:
+            conn.execute(
+                "INSERT INTO robot_chunks (session, t0, t1, n, names, times, angles) "
+                "VALUES (?,?,?,?,?,?,?)",
+                (int(session), float(t[0]), float(t[-1]), n, json.dumps(list(cols)),
+                 encode_array(t), encode_array(a)),
+            )
+
+    def robot_states(self, session: int) -> RobotStream:
+        """A session's recorded robot joint states (the union of the joints every chunk
+        carried; NaN where one did not), in time order."""
+        if self._version < 2:
+            return RobotStream((), np.zeros(0), np.zeros((0, 0), np.float32))
+        with self._read("read a session's robot states") as conn:
+            rows = conn.execute(
+                "SELECT names, times, angles FROM robot_chunks WHERE session = ? "
+                "ORDER BY t0, id",
+                (int(session),),
+            ).fetchall()
+        names: list[str] = []
+        chunks = []
+        try:
+            for raw, t_blob, a_blob in rows:
+                cols = json.loads(raw)
+                for c in cols:
+                    if c not in names:
+                        names.append(c)
+                chunks.append((cols, decode_array(t_blob, "robot times"),
+                               decode_array(a_blob, "robot angles")))
+        except ValueError as err:
+            raise CorruptStoreError(f"{self.path}: session {session}'s robot states: {err}") \
+                from err
+        index = {n: i for i, n in enumerate(names)}
+        total = sum(len(t) for _, t, _ in chunks)
+        times = np.zeros(total)
+        angles = np.full((total, len(names)), np.nan, dtype=np.float32)
+        at = 0
+        for cols, t, a in chunks:
+            times[at : at + len(t)] = t
+            for j, c in enumerate(cols):
+                angles[at : at + len(t), index[c]] = a[:, j]
+            at += len(t)
+        return RobotStream(tuple(names), times, angles)
+
+    # ---------------------------------------------------------------- adaptation data
+
+    def save_adaptation(
+        self,
+        child: str,
+        movement: str,
+        frames: NDArray[Any],
+        t: float | None = None,
+        *,
+        times: NDArray[Any] | None = None,
+    ) -> int:
+        """Keep a window ``frames`` (T, 15, 3) metres that ``child`` confirmed to be
+        ``movement`` at ``t`` (Unix seconds; now if None); ``times`` (T,) the frames'
+        own seconds, optional. Returns its id; committed when it returns. Raises
+        :class:`ChildNotFoundError` for a child without a profile, ``ValueError`` for a
+        bad shape or name."""
+        child = validate_child_id(child)
+        movement = validate_name(movement)
+        f = np.asarray(frames, dtype=np.float32)
+        if f.ndim != 3 or f.shape[1:] != (15, 3) or f.shape[0] < 1:
+            raise ValueError(f"an adaptation needs frames (T, 15, 3) with T >= 1; got {f.shape}")
+        if np.isinf(f).any():
+            raise ValueError("adaptation frames hold infinite values")
+        when = time.time() if t is None else float(t)
+        if not math.isfinite(when):
+            raise ValueError(f"adaptation time t must be finite, got {t}")
+        times_blob: bytes | None = None
+        if times is not None:
+            ts = np.asarray(times, dtype=np.float64)
+            if ts.shape != (f.shape[0],) or not np.isfinite(ts).all():
+                raise ValueError(
+                    f"adaptation times must be finite with shape ({f.shape[0]},) like the "
+                    f"frames; got {ts.shape}"
+                )
+            times_blob = encode_array(ts)
+        with self._write(f"keep an adaptation of {child!r}") as conn:
+            self._require_child(conn, child)
+            cur = conn.execute(
+                "INSERT INTO adaptations (child, movement, t, frames, times) "
+                "VALUES (?,?,?,?,?)",
+                (child, movement, when, encode_array(f), times_blob),
+            )
+            return int(cast(int, cur.lastrowid))
+
+    def adaptations(self, child: str) -> list[Adaptation]:
+        """Every adaptation window of ``child``, oldest first (empty for a child
+        without a profile or any window)."""
+        if self._version < 2:
+            return []
+        with self._read(f"read the adaptations of {child!r}") as conn:
+            rows = conn.execute(
+                "SELECT id, child, movement, t, frames, times FROM adaptations "
+                "WHERE child = ? ORDER BY id",
+                (child,),
+            ).fetchall()
+        try:
+            return [
+                Adaptation(
+                    child=r[1], movement=r[2],
+                    frames=decode_array(r[4], "adaptation frames").astype(np.float32),
+                    t=float(r[3]),
+                    times=None if r[5] is None
+                    else decode_array(r[5], "adaptation times").astype(np.float64),
+                    id=int(r[0]),
+                )
+                for r in rows
+            ]
+        except ValueError as err:
+            raise CorruptStoreError(f"{self.path}: adaptations of {child!r}: {err}") from err
 
     # ---------------------------------------------------------------- integrity
 
@@ -974,6 +1542,63 @@ def _is_finite_number(x: object) -> bool:
         not isinstance(x, bool)
         and isinstance(x, int | float | np.floating | np.integer)
         and math.isfinite(float(x))
+    )
+
+
+def _session_record(row: Sequence[Any]) -> SessionRecord:
+    sid, started, stopped, info, child = row
+    try:
+        d = json.loads(info)
+    except ValueError:
+        d = {"_unreadable": info}
+    return SessionRecord(sid, started, stopped, d if isinstance(d, dict) else {}, child)
+
+
+def _logged_event(row: Sequence[Any]) -> LoggedEvent:
+    eid, session, t, k, text = row
+    try:
+        f = json.loads(text)
+    except ValueError:
+        f = {"_unreadable": text}
+    return LoggedEvent(eid, session, t, k, f if isinstance(f, dict) else {"value": f})
+
+
+def _empty_skeleton() -> SkeletonStream:
+    return SkeletonStream(np.zeros((0, 15, 3), np.float32), np.zeros(0), np.zeros(0))
+
+
+def _optional_text(value: object, what: str, limit: int) -> str | None:
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise ValueError(f"{what} must be text, got {type(value).__name__}")
+    text = value.strip()
+    if len(text) > limit:
+        raise ValueError(f"{what} is {len(text)} characters long; at most {limit}")
+    return text or None
+
+
+def _footprint(conn: sqlite3.Connection, child: str) -> ChildFootprint:
+    sessions = "SELECT id FROM sessions WHERE child = ?"
+
+    def one(sql: str) -> int:
+        return int(conn.execute(sql, (child,)).fetchone()[0] or 0)
+
+    movements = tuple(
+        r[0]
+        for r in conn.execute(
+            "SELECT name FROM movements WHERE json_extract(provenance, '$.child') = ? "
+            "ORDER BY name",
+            (child,),
+        )
+    )
+    return ChildFootprint(
+        sessions=one("SELECT count(*) FROM sessions WHERE child = ?"),
+        events=one(f"SELECT count(*) FROM events WHERE session IN ({sessions})"),
+        skeleton_frames=one(f"SELECT sum(n) FROM skeleton_chunks WHERE session IN ({sessions})"),
+        robot_states=one(f"SELECT sum(n) FROM robot_chunks WHERE session IN ({sessions})"),
+        adaptations=one("SELECT count(*) FROM adaptations WHERE child = ?"),
+        movements=movements,
     )
 
 

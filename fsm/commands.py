@@ -173,6 +173,20 @@ PHRASES: Final[Mapping[str, Mapping[str, tuple[str, ...]]]] = {
             "unfreeze",
             "you can move again",
         ),
+        "play": (
+            "let's play copy me",
+            "play copy me",
+            "let's play the copy game",
+            "play the copy game",
+            "copy me",
+            "let's play",
+        ),
+        "stop_game": (
+            "stop the game",
+            "game over",
+            "end the game",
+            "stop playing",
+        ),
     },
     "pt": {
         "query": (
@@ -289,6 +303,20 @@ PHRASES: Final[Mapping[str, Mapping[str, tuple[str, ...]]]] = {
             "retoma",
             "descongela",
             "podes mexer-te",
+        ),
+        "play": (
+            "vamos jogar",
+            "vamos jogar ao imita-me",
+            "jogar ao imita-me",
+            "imita-me",
+            "joga comigo",
+        ),
+        "stop_game": (
+            "parar o jogo",
+            "pára o jogo",
+            "acabou o jogo",
+            "fim do jogo",
+            "chega de jogar",
         ),
     },
 }

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from fsm.interfaces import Classification, Demo, Motion
+from fsm.interfaces import Classification, CopyScore, Demo, Motion, Praise
 
 
 class RecordingRobot:
@@ -52,8 +52,9 @@ class RecordingSpeech:
     def __init__(self) -> None:
         self.lines: list[tuple[str, dict[str, Any]]] = []
 
-    def say(self, line_id: str, **fields: Any) -> None:
+    def say(self, line_id: str, **fields: Any) -> str:
         self.lines.append((line_id, fields))
+        return line_id
 
     def ids(self) -> list[str]:
         return [i for i, _ in self.lines]
@@ -195,3 +196,27 @@ def simple_motion(duration: float = 1.0) -> Motion:
     """A one-joint trajectory of ``duration`` seconds."""
     times = tuple(float(t) for t in np.linspace(duration / 10, duration, 10))
     return Motion(("RShoulderPitch",), times, tuple((1.0 - 0.5 * t / duration,) for t in times))
+
+
+@dataclass
+class ScriptedScorer:
+    """A copy-me scorer whose scores are scripted: ``scores`` are handed out in turn
+    (the last one repeats); ``scored`` records (movement, number of frames)."""
+
+    movements: list[str] = field(default_factory=lambda: ["airplane", "goodbye"])
+    scores: list[float] = field(default_factory=lambda: [80.0])
+    scored: list[tuple[str, int]] = field(default_factory=list)
+    fail: bool = False
+
+    def playable(self) -> list[str]:
+        return list(self.movements)
+
+    def score(
+        self, movement: str, frames: NDArray[np.float64], times: NDArray[np.float64]
+    ) -> CopyScore:
+        if self.fail:
+            raise ValueError("scripted scoring failure")
+        value = self.scores[min(len(self.scored), len(self.scores) - 1)]
+        self.scored.append((movement, len(frames)))
+        praise: Praise = "great" if value >= 59 else "good" if value >= 46 else "try"
+        return CopyScore(value, praise)

@@ -137,8 +137,36 @@ class Robot(Protocol):
 
 
 class Speech(Protocol):
-    def say(self, line_id: str, **fields: Any) -> None:
-        """Speak the robot line ``line_id`` (text from the per-language files)."""
+    def say(self, line_id: str, **fields: Any) -> str:
+        """Speak the robot line ``line_id`` (text from the per-language files); return
+        the text said."""
+
+
+Praise = Literal["great", "good", "try"]
+
+
+@dataclass(frozen=True)
+class CopyScore:
+    """How well a copy followed a movement: ``score`` 0–100 (higher is closer), what
+    to say (``praise``: ``great``, ``good`` or ``try``) and whether the copy matched
+    as a mirror image (``mirrored``: the child used the other arm)."""
+
+    score: float
+    praise: Praise
+    mirrored: bool = False
+
+
+class Scorer(Protocol):
+    """Scores copies for the copy-me game (:mod:`models.copying` in the daemon)."""
+
+    def playable(self) -> list[str]:
+        """The movements the game may show (known, reproducible and scorable)."""
+
+    def score(
+        self, movement: str, frames: NDArray[np.float64], times: NDArray[np.float64]
+    ) -> CopyScore:
+        """Score the copy ``frames`` (T, 15, 3) at ``times`` (T,) of ``movement``.
+        Runs on a worker thread; raises ``ValueError`` for a copy it cannot score."""
 
 
 class Emitter(Protocol):
@@ -188,6 +216,9 @@ class Options:
     #: Compare each demonstration with the lesson's earlier ones and ask for another
     #: when it shows a different movement (:mod:`models.agreement`).
     check_agreement: bool = True
+    #: The copy-me game: movements per round, seconds the child has to copy each one.
+    game_movements: int = 5
+    game_copy_seconds: float = 6.0
     timeouts: Mapping[str, float] = field(
         default_factory=lambda: {
             "listen": 30.0,
@@ -198,6 +229,7 @@ class Options:
             "reproduce": 60.0,
             "confirm": 15.0,
             "name": 8.0,
+            "game_score": 10.0,
         }
     )
 

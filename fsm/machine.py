@@ -26,6 +26,7 @@ import itertools
 import logging
 import math
 import queue
+import random
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -39,12 +40,14 @@ from fsm.commands import Intent, display_name, normalise_name
 from fsm.interfaces import (
     Background,
     Classification,
+    CopyScore,
     Demo,
     Emitter,
     Job,
     Library,
     Options,
     Robot,
+    Scorer,
     Speech,
 )
 from fsm.table import (
@@ -175,6 +178,19 @@ class _Answer:
     times: np.ndarray[Any, Any]
 
 
+@dataclass
+class _Game:
+    """A round of the copy-me game: the movements to show, in order, and the scores."""
+
+    movements: list[str]
+    index: int = 0
+    scores: list[float] = field(default_factory=list)
+
+    @property
+    def current(self) -> str:
+        return self.movements[self.index]
+
+
 #: Timer names → the trigger they fire.
 _TIMER_TRIGGERS = {"window": "window_done", "name": "name_timeout", "timeout": "timeout"}
 
@@ -188,7 +204,9 @@ class Interaction:
     ``state`` is one of :data:`adapters.messages.STATES`. The collaborators are the
     interfaces of :mod:`fsm.interfaces`; ``clock`` is monotonic seconds (tests pass a
     fake one); ``robot_ready`` whether the robot can be commanded at start (the daemon
-    starts with False and posts :class:`RobotLink` as the link comes and goes).
+    starts with False and posts :class:`RobotLink` as the link comes and goes);
+    ``scorer`` scores copies for the copy-me game (without one the game is not
+    offered).
     """
 
     state: str
@@ -206,8 +224,13 @@ class Interaction:
         clock: Callable[[], float] = time.monotonic,
         detector: Callable[[np.ndarray[Any, Any], float], bool] | None = None,
         robot_ready: bool = True,
+        scorer: Scorer | None = None,
+        rng: random.Random | None = None,
     ) -> None:
         self.options = options
+        self.scorer = scorer
+        self._rng = rng or random.Random()
+        self._game: _Game | None = None
         self.library = library
         self.robot = robot
         self.speech = speech
@@ -487,6 +510,16 @@ class Interaction:
                 self.emitter.event("error", reason=f"adapting to {w.context!r} failed: "
                                    f"{w.error}")
             return
+        if w.kind == "score":
+            if w.token != self._work_token:
+                return  # the game was stopped meanwhile
+            if w.error is not None:
+                log.warning("scoring a copy of %r failed: %s", w.context, w.error)
+                self.emitter.event("error", reason=f"scoring the copy failed: {w.error}")
+                self._fire("nothing_seen")
+                return
+            self._fire("scored", result=w.result)
+            return
         if w.kind == "classify":
             if w.token != self._work_token:
                 return  # cancelled or timed out meanwhile
@@ -655,6 +688,20 @@ class Interaction:
     def motion_ok(self, event: EventData) -> bool:
         return bool(event.kwargs.get("ok", True))
 
+    def _playable(self) -> list[str]:
+        if self.scorer is None:
+            return []
+        known = set(self.library.names())
+        return [m for m in self.scorer.playable() if m in known]
+
+    def game_possible(self, event: EventData | None = None) -> bool:
+        """A copy-me round can start: a scorer and a movement it can play."""
+        return bool(self._playable())
+
+    def game_has_next(self, event: EventData | None = None) -> bool:
+        game = self._game
+        return game is not None and game.index + 1 < len(game.movements)
+
     def _window_demo_ok(self) -> bool:
         return (
             len(self._window_t) >= 2
@@ -711,6 +758,9 @@ class Interaction:
         if self._play_line:
             self.say(self._play_line[0], **self._play_line[1])
             self._play_line = None
+        self._start_motion(motion)
+
+    def _start_motion(self, motion: Any) -> None:
         self._motion_id = f"m{next(self._motion_seq)}"
         self.robot.play(self._motion_id, motion)
         # The robot plays in real time whatever the time scale: wait for the motion's own
@@ -724,6 +774,43 @@ class Interaction:
             self.robot.stop_motion()
             self._motion_id = None
         self._retargeter.reset()
+
+    # the copy-me game ------------------------------------------------------
+
+    def on_enter_game_show(self, event: EventData) -> None:
+        game = self._game
+        name = game.current if game is not None else ""
+        self._to_play = name
+        motion = self.library.motion(name) if name else None
+        if motion is None:
+            self.emitter.event("error", reason=f"no motion for movement {name!r}")
+            self._fire("motion_done", ok=False, reason=f"no motion for {name!r}")
+            return
+        self.say("game_watch", movement=_display(name))
+        self._start_motion(motion)
+
+    def on_exit_game_show(self, event: EventData) -> None:
+        if self._motion_id:
+            self.robot.stop_motion()
+            self._motion_id = None
+        self._retargeter.reset()
+
+    def on_enter_game_copy(self, event: EventData) -> None:
+        self._window_t, self._window = [], []
+        self.say("game_your_turn")
+        self._arm("window", self.options.game_copy_seconds)
+
+    def on_enter_game_score(self, event: EventData) -> None:
+        frames, times = self._take_window()
+        game, scorer = self._game, self.scorer
+        if frames is None or game is None or scorer is None:
+            self._fire("nothing_seen")
+            return
+        name = game.current
+        self._submit("score", lambda: scorer.score(name, frames, times), name)
+
+    def on_exit_game_score(self, event: EventData) -> None:
+        self._drop_work()  # a late score is dropped
 
     def on_enter_record_demo(self, event: EventData) -> None:
         self._window_t, self._window = [], []
@@ -831,6 +918,65 @@ class Interaction:
         reason = event.kwargs.get("reason") or "no reason given"
         log.warning("naomi: the robot could not play %r: %s", self._to_play, reason)
         self.say("motion_failed", movement=_display(self._to_play or ""))
+
+    # transition callbacks: the copy-me game --------------------------------
+
+    def begin_game(self, event: EventData) -> None:
+        """A new round: :attr:`Options.game_movements` movements of the scorer's
+        playable ones, shuffled (all of them before any comes again)."""
+        playable = self._playable()
+        n = max(1, self.options.game_movements)
+        order: list[str] = []
+        while len(order) < n:
+            batch = list(playable)
+            self._rng.shuffle(batch)
+            if order and len(batch) > 1 and batch[0] == order[-1]:
+                batch.append(batch.pop(0))  # never the same one twice in a row
+            order.extend(batch)
+        self._game = _Game(order[:n])
+        self.emitter.event("game_started", movements=list(self._game.movements))
+        self.say("game_intro")
+
+    def report_score(self, event: EventData) -> None:
+        """The copy was scored: say the praise and report ``game_score``."""
+        result: CopyScore = event.kwargs["result"]
+        game = self._game
+        movement = game.current if game is not None else (self._to_play or "")
+        if game is not None:
+            game.scores.append(float(result.score))
+        words = self.say(f"game_{result.praise}")
+        self.emitter.event(
+            "game_score", movement=movement, score=round(float(result.score), 1),
+            words=words, praise=result.praise, mirrored=bool(result.mirrored),
+        )
+
+    def next_game_movement(self, event: EventData) -> None:
+        if self._game is not None:
+            self._game.index += 1
+
+    def finish_game(self, event: EventData) -> None:
+        """The round is over: say how many were played; ``game_ended``."""
+        played = len(self._game.scores) if self._game is not None else 0
+        self.end_game(event)
+        self.say("game_over", n=played)
+
+    def end_game(self, event: EventData | None = None) -> None:
+        """End the round (if one is on): ``game_ended {played, mean_score}``."""
+        game, self._game = self._game, None
+        if game is None:
+            return
+        scores = game.scores
+        mean = round(float(np.mean(scores)), 1) if scores else None
+        self.emitter.event("game_ended", played=len(scores), mean_score=mean)
+
+    def say_copy_not_seen(self, event: EventData) -> None:
+        self.say("game_not_seen")
+
+    def say_game_stopped(self, event: EventData) -> None:
+        self.say("game_stopped")
+
+    def say_game_unavailable(self, event: EventData) -> None:
+        self.say("game_unavailable")
 
     # transition callbacks: lessons -------------------------------------------
 
@@ -981,8 +1127,9 @@ class Interaction:
 
     # lines -------------------------------------------------------------------
 
-    def say(self, line_id: str, **fields: Any) -> None:
-        self.speech.say(line_id, **fields)
+    def say(self, line_id: str, **fields: Any) -> str:
+        """Say line ``line_id``; the text said."""
+        return self.speech.say(line_id, **fields)
 
     def say_greet(self, event: EventData) -> None:
         self.say("greet")

@@ -37,15 +37,20 @@ WAITING: Final[tuple[str, ...]] = (
     "learn",
     "kinesthetic",
 )
-#: Waiting states whose timeout starts on entry (``reproduce`` arms its own: the
-#: motion's duration plus the timeout).
-TIMED: Final[frozenset[str]] = frozenset(WAITING) - {"reproduce"}
+#: The copy-me game's states: the robot shows a movement (``game_show``, timed like
+#: ``reproduce``), the child copies it (``game_copy``, its own window), the copy is
+#: scored (``game_score``, timed).
+GAME: Final[tuple[str, ...]] = ("game_show", "game_copy", "game_score")
+#: Waiting states whose timeout starts on entry (``reproduce`` and ``game_show`` arm
+#: their own: the motion's duration plus the timeout).
+TIMED: Final[frozenset[str]] = (frozenset(WAITING) - {"reproduce"}) | {"game_score"}
 #: States in which the robot mirrors the user's arms, frame by frame.
 MIRRORING: Final[frozenset[str]] = frozenset(
-    {"imitate", "record", "confirm", "listen", "record_demo"}
+    {"imitate", "record", "confirm", "listen", "record_demo", "game_copy"}
 )
-#: States in which skeleton frames are recorded (the query window, a demonstration).
-RECORDING: Final[frozenset[str]] = frozenset({"record", "record_demo"})
+#: States in which skeleton frames are recorded (the query window, a demonstration,
+#: a copy).
+RECORDING: Final[frozenset[str]] = frozenset({"record", "record_demo", "game_copy"})
 #: Triggers tried on every skeleton frame (their conditions look at the frame).
 FRAME_TRIGGERS: Final[tuple[str, ...]] = ("calibrated",)
 
@@ -64,6 +69,7 @@ INTERNAL_TRIGGERS: Final[tuple[str, ...]] = (
     "learn_failed",
     "name_timeout",
     "motion_done",
+    "scored",
     "robot_lost",
     "robot_back",
     "timeout",
@@ -74,7 +80,8 @@ Transition = dict[str, Any]
 
 
 def _back(
-    trigger: str, source: str | list[str], *, safe_posture: bool = True, **extra: Any
+    trigger: str | list[str], source: str | list[str], *, safe_posture: bool = True,
+    **extra: Any,
 ) -> list[Transition]:
     """``trigger`` from ``source`` back to ``imitate`` (user tracked) or ``idle`` (then
     the robot goes to its safe posture, unless ``safe_posture`` is false)."""
@@ -103,6 +110,8 @@ def _back(
 
 
 _NOT_STOPPED: Final[list[str]] = [s for s in STATES if s != "stopped"]
+#: Everything but stopped and the game (whose rows also end the game).
+_NOT_STOPPED_OR_GAME: Final[list[str]] = [s for s in _NOT_STOPPED if s not in GAME]
 #: States that take a name for the movement being taught.
 _TEACHING: Final[list[str]] = ["listen", "record_demo", "kinesthetic"]
 #: States in which a just-learned movement may still be (re)named.
@@ -139,6 +148,12 @@ TRANSITIONS: Final[list[Transition]] = [
         "source": ["imitate", "record", "classify", "confirm", "listen", "record_demo"],
         "dest": "idle",
         "after": ["say_user_lost", "go_safe_posture"],
+    },
+    {
+        "trigger": "user_lost",
+        "source": list(GAME),
+        "dest": "idle",
+        "after": ["end_game", "say_user_lost", "go_safe_posture"],
     },
     # 2. "do you know this movement?"
     {"trigger": "query", "source": "imitate", "dest": "record"},
@@ -310,6 +325,47 @@ TRANSITIONS: Final[list[Transition]] = [
     },
     *_back("motion_done", "reproduce", conditions="motion_ok", before="report_reproduced"),
     *_back("motion_done", "reproduce", before="report_reproduced", after="say_motion_failed"),
+    # 8. the copy-me game: the robot shows a movement of the library, the child copies
+    # it, the copy is scored and praised, the next one; N movements make a round
+    {
+        "trigger": "play",
+        "source": "imitate",
+        "dest": "game_show",
+        "conditions": ["robot_ready", "game_possible"],
+        "before": "begin_game",
+    },
+    {"trigger": "play", "source": "imitate", "dest": None, "unless": "game_possible",
+     "after": "say_game_unavailable"},
+    {"trigger": "motion_done", "source": "game_show", "dest": "game_copy",
+     "conditions": "motion_ok"},
+    *_back("motion_done", "game_show", after=["end_game", "say_motion_failed"]),
+    {"trigger": "window_done", "source": "game_copy", "dest": "game_score"},
+    # "stop"/"done" while copying: the child has finished, score it now
+    {"trigger": ["stop", "done"], "source": "game_copy", "dest": "game_score"},
+    {
+        "trigger": "scored",
+        "source": "game_score",
+        "dest": "game_show",
+        "conditions": "game_has_next",
+        "before": ["report_score", "next_game_movement"],
+    },
+    *_back("scored", "game_score", before="report_score", after="finish_game"),
+    {
+        "trigger": "nothing_seen",
+        "source": "game_score",
+        "dest": "game_show",
+        "conditions": "game_has_next",
+        "before": ["say_copy_not_seen", "next_game_movement"],
+    },
+    *_back("nothing_seen", "game_score", before="say_copy_not_seen", after="finish_game"),
+    *_back(["stop_game", "cancel"], list(GAME), after=["end_game", "say_game_stopped"]),
+    *_back("timeout", list(GAME), after=["end_game", "say_timeout"]),
+    {"trigger": "freeze", "source": list(GAME), "dest": "stopped", "before": "end_game",
+     "after": "report_estop"},
+    {"trigger": "fault", "source": list(GAME), "dest": "stopped", "before": "end_game",
+     "after": "say_error"},
+    {"trigger": "robot_lost", "source": list(GAME), "dest": "idle",
+     "after": ["end_game", "say_robot_lost"]},
     # giving up
     *_back(
         "cancel",
@@ -318,15 +374,17 @@ TRANSITIONS: Final[list[Transition]] = [
     ),
     *_back("timeout", ["record", *WAITING], after="say_timeout"),
     # 6. safety
-    {"trigger": "freeze", "source": _NOT_STOPPED, "dest": "stopped", "after": "report_estop"},
-    {"trigger": "fault", "source": _NOT_STOPPED, "dest": "stopped", "after": "say_error"},
+    {"trigger": "freeze", "source": _NOT_STOPPED_OR_GAME, "dest": "stopped",
+     "after": "report_estop"},
+    {"trigger": "fault", "source": _NOT_STOPPED_OR_GAME, "dest": "stopped",
+     "after": "say_error"},
     # (resuming without a user: the arms stay where the stop left them)
     *_back("resume", "stopped", safe_posture=False, after="say_resumed"),
     # 7. the robot's link: without it nothing can be played: wait in idle, saying so
     # once (a lesson being learned is stored, not played); stopped stays stopped
     {
         "trigger": "robot_lost",
-        "source": [s for s in _NOT_STOPPED if s != "idle"],
+        "source": [s for s in _NOT_STOPPED_OR_GAME if s != "idle"],
         "dest": "idle",
         "after": "say_robot_lost",
     },
@@ -353,6 +411,14 @@ INTENT_TRIGGERS: Final[frozenset[str]] = frozenset(INTENTS)
 #: absence comes before everything (see :data:`ROBOT_HINT`).
 HINTS: Final[Mapping[tuple[str, str], str]] = {
     ("*", "stopped"): "hint_stopped",
+    ("play", "game_show"): "hint_playing",
+    ("play", "game_copy"): "hint_playing",
+    ("play", "game_score"): "hint_playing",
+    ("*", "game_show"): "hint_game",
+    ("*", "game_copy"): "hint_game",
+    ("*", "game_score"): "hint_game",
+    ("play", "idle"): "hint_no_user",
+    ("stop_game", "*"): "hint_no_game",
     ("*", "confirm"): "hint_yes_no",
     ("*", "classify"): "busy",
     ("*", "learn"): "busy",
@@ -370,12 +436,15 @@ HINTS: Final[Mapping[tuple[str, str], str]] = {
     ("query", "*"): "hint_teaching",
     ("teach", "*"): "hint_teaching",
     ("show", "*"): "hint_teaching",
+    ("play", "*"): "hint_teaching",
 }
 #: Intents ignored without a word wherever they do nothing: freeze (already stopped),
 #: resume (nothing to resume), an answer to no question.
 SILENT: Final[frozenset[str]] = frozenset({"freeze", "resume", "yes", "no"})
 #: Intents that need the robot: ignored while it is away, with this hint.
-ROBOT_INTENTS: Final[frozenset[str]] = frozenset({"query", "teach", "teach_by_touch", "show"})
+ROBOT_INTENTS: Final[frozenset[str]] = frozenset(
+    {"query", "teach", "teach_by_touch", "show", "play"}
+)
 ROBOT_HINT: Final = "robot_missing"
 
 

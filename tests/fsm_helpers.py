@@ -102,10 +102,13 @@ class Rig:
             self.machine.drain()
 
 
-def rig(**options: Any) -> Rig:
-    """The machine on its fakes with ``options``. The agreement check of
-    demonstrations is off unless asked for (``check_agreement=True``): this user waves
-    one hand in a pure sine, and the check has its own tests with synthetic people."""
+def rig(scorer: Any = None, **options: Any) -> Rig:
+    """The machine on its fakes with ``options`` (and a copy-me ``scorer``, e.g.
+    :class:`fsm.fakes.ScriptedScorer`). The agreement check of demonstrations is off
+    unless asked for (``check_agreement=True``): this user waves one hand in a pure
+    sine, and the check has its own tests with synthetic people."""
+    import random
+
     options.setdefault("check_agreement", False)
     clock = ManualClock()
     robot = RecordingRobot()
@@ -121,6 +124,8 @@ def rig(**options: Any) -> Rig:
         emitter=emitter,
         background=InlineBackground(),
         clock=clock,
+        scorer=scorer,
+        rng=random.Random(0),
     )
     transitions_seen.register(emitter, lambda e: [(p, t, s) for s, p, t in e.states])
     return Rig(machine, robot, speech, emitter, library, clock)

@@ -62,3 +62,27 @@ hint_show_first: "Show me the movement first: say start, then stop when you fini
 hint_recording: "I'm watching! Say stop when you finish."
 hint_teaching: "We are learning a new movement now. Say start, stop or done, or say cancel."
 hint_name: "I'll ask you for a name when you teach me a new movement."
+# the copy-me game
+game_intro: "Let's play copy me! I show you a movement, then you do it just like me."
+game_watch:
+  - "Watch me! This is {movement}."
+  - "Look carefully: {movement}!"
+game_your_turn:
+  - "Now you! Copy me!"
+  - "Your turn! Do it like me!"
+game_great:
+  - "Wow! Just like me! You're a star!"
+  - "Perfect! That was exactly like me!"
+game_good:
+  - "Very good! That was really close!"
+  - "Nice one! Almost just like me!"
+game_try:
+  - "Good try! Let's do another one!"
+  - "Well done for trying! Let's keep going!"
+game_not_seen: "I couldn't see you copy that one. Let's try the next!"
+game_over: "That was fun! We played {n} movements. Great job!"
+game_stopped: "Okay, we stop the game. Let's keep playing!"
+game_unavailable: "I don't know a movement to play copy me with yet. Teach me one!"
+hint_game: "We are playing copy me! Watch me and copy me, or say: stop the game."
+hint_playing: "We are already playing copy me!"
+hint_no_game: "We are not playing copy me now. Say: let's play copy me."

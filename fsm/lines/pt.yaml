@@ -62,3 +62,27 @@ hint_show_first: "Primeiro mostra-me o movimento: diz começa, e pára quando ac
 hint_recording: "Estou a ver! Diz pára quando acabares."
 hint_teaching: "Estamos a aprender um movimento novo. Diz começa, pára ou pronto, ou diz cancela."
 hint_name: "Eu peço-te um nome quando me ensinares um movimento novo."
+# o jogo do imita-me
+game_intro: "Vamos jogar ao imita-me! Eu mostro um movimento e tu fazes igualzinho a mim."
+game_watch:
+  - "Olha para mim! Isto é {movement}."
+  - "Presta atenção: {movement}!"
+game_your_turn:
+  - "Agora tu! Imita-me!"
+  - "É a tua vez! Faz como eu!"
+game_great:
+  - "Uau! Igualzinho a mim! És uma estrela!"
+  - "Perfeito! Foi mesmo como eu!"
+game_good:
+  - "Muito bem! Estiveste quase!"
+  - "Boa! Quase igual a mim!"
+game_try:
+  - "Boa tentativa! Vamos fazer outro!"
+  - "Muito bem por tentares! Vamos continuar!"
+game_not_seen: "Não te consegui ver a imitar esse. Vamos ao próximo!"
+game_over: "Foi tão divertido! Jogámos {n} movimentos. Muito bem!"
+game_stopped: "Está bem, paramos o jogo. Vamos continuar a brincar!"
+game_unavailable: "Ainda não sei nenhum movimento para jogar ao imita-me. Ensina-me um!"
+hint_game: "Estamos a jogar ao imita-me! Olha para mim e imita-me, ou diz: parar o jogo."
+hint_playing: "Já estamos a jogar ao imita-me!"
+hint_no_game: "Agora não estamos a jogar ao imita-me. Diz: vamos jogar."
