@@ -209,6 +209,8 @@ class Bus:
         self._lock = threading.Lock()
         self._outbox: queue.SimpleQueue[tuple[str, Message] | None] = queue.SimpleQueue()
         self._outbox_thread: threading.Thread | None = None
+        self._jobs: queue.SimpleQueue[Callable[[], None] | None] = queue.SimpleQueue()
+        self._worker: threading.Thread | None = None
         self.rejected = 0
 
     # lifecycle ---------------------------------------------------------------
@@ -226,6 +228,10 @@ class Bus:
         self._outbox.put(None)
         if self._outbox_thread is not None:
             self._outbox_thread.join(timeout=5)
+        if self._worker is not None:
+            self._jobs.put(None)
+            self._worker.join(timeout=30)
+            self._worker = None
         with self._lock:
             resources = (
                 list(self._tokens.values()) + self._resources + list(self._publishers.values())
@@ -336,18 +342,25 @@ class Bus:
         reply). Replies carry this robot's own concrete key, so a wildcard query over
         several robots (``naomi/*/status``) gets one reply per robot; a pattern
         queryable does not answer a wildcard query (it would need every name)."""
+        self.serve_query(suffix, lambda rel, _params: answer(rel))
+
+    def serve_query(
+        self,
+        suffix: str,
+        answer: Callable[[str, dict[str, str]], Any],
+        *,
+        background: bool = False,
+    ) -> None:
+        """Like :meth:`serve`, with the selector's parameters (``sessions?child=ana``
+        → ``{"child": "ana"}``) handed to ``answer``. ``background``: the answer is
+        worked out and sent from the bus's worker thread (slow answers, e.g. a report
+        with figures), not on Zenoh's callback thread."""
         base = self.key("")
         pattern = "*" in suffix
 
-        def handler(query: zenoh.Query) -> None:
-            requested = str(query.key_expr)
-            rel = requested[len(base) :] if requested.startswith(base) else None
-            if rel is None or "*" in rel or "$" in rel:
-                if pattern:
-                    return
-                rel = suffix
+        def respond(query: zenoh.Query, rel: str, params: dict[str, str]) -> None:
             try:
-                value = answer(rel)
+                value = answer(rel, params)
             except Exception as err:
                 log.exception("queryable %s failed", suffix)
                 query.reply_err(json.dumps({"error": str(err)}))
@@ -357,9 +370,45 @@ class Bus:
             text = value.model_dump_json() if isinstance(value, Message) else json.dumps(value)
             query.reply(self.key(rel), text, encoding=zenoh.Encoding(JSON))
 
+        def handler(query: zenoh.Query) -> None:
+            requested = str(query.key_expr)
+            rel = requested[len(base) :] if requested.startswith(base) else None
+            if rel is None or "*" in rel or "$" in rel:
+                if pattern:
+                    return
+                rel = suffix
+            try:
+                params = {str(k): str(v) for k, v in query.parameters}  # type: ignore[attr-defined]
+            except Exception:
+                params = {}
+            if background:
+                self._worker_queue().put(lambda: respond(query, rel, params))
+            else:
+                respond(query, rel, params)
+
         q = self.session.declare_queryable(self.key(suffix), handler)
         with self._lock:
             self._resources.append(q)
+
+    def _worker_queue(self) -> queue.SimpleQueue[Callable[[], None] | None]:
+        """The queue of the bus's worker thread (started on first use)."""
+        with self._lock:
+            if self._worker is None:
+                self._worker = threading.Thread(
+                    target=self._work, name="naomi-bus-worker", daemon=True
+                )
+                self._worker.start()
+        return self._jobs
+
+    def _work(self) -> None:
+        while True:
+            job = self._jobs.get()
+            if job is None:
+                return
+            try:
+                job()
+            except Exception:
+                log.exception("a background answer failed")
 
     def get(self, suffix: str, timeout: float = 5.0) -> list[Any]:
         """Query ``suffix`` and return the decoded JSON replies."""

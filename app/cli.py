@@ -35,6 +35,9 @@ COMMAND_MODULES: tuple[str, ...] = (
     "fsm",
     "router",
     "demo",
+    "children",
+    "sessions",
+    "report",
 )
 
 

@@ -78,6 +78,7 @@ class Timeouts(_Strict):
     name: float = Field(
         default=8.0, gt=0.0, description="how long a name is accepted after learning"
     )
+    game_score: float = Field(default=10.0, gt=0.0, description="scoring a copy-me copy")
 
 
 class FsmSettings(_Strict):
@@ -99,6 +100,39 @@ class FsmSettings(_Strict):
         description="ask for another demonstration when one shows a different movement",
     )
     timeouts: Timeouts = Timeouts()
+
+
+class SessionSettings(_Strict):
+    """What a session records for the child's profile (``naomi run --child ID``)."""
+
+    child: str | None = Field(
+        default=None, description="the child profile of the first session (None: no child)"
+    )
+    skeleton_hz: float = Field(default=10.0, gt=0.0, le=60.0,
+                               description="rate the skeleton stream is kept at")
+    robot_hz: float = Field(default=10.0, gt=0.0, le=60.0,
+                            description="rate the robot's joint states are kept at")
+    flush_seconds: float = Field(default=1.0, gt=0.0, le=10.0,
+                                 description="how often the recordings are written")
+
+    @field_validator("child")
+    @classmethod
+    def _child_id(cls, value: str | None) -> str | None:
+        from adapters.messages import validate_child_id
+
+        return None if value is None else validate_child_id(value)
+
+
+class GameSettings(_Strict):
+    """The copy-me game."""
+
+    movements_per_round: int = Field(default=5, ge=1, le=50)
+    copy_seconds: float = Field(default=6.0, gt=0.5, le=60.0,
+                                description="how long the child has to copy a movement")
+    movements: list[str] = Field(
+        default_factory=list,
+        description="the movements the game shows (empty: every skeleton-taught movement)",
+    )
 
 
 class ImitationSettings(_Strict):
@@ -160,6 +194,8 @@ class AppConfig(_Strict):
     imitation: ImitationSettings = ImitationSettings()
     recognition: RecognitionSettings = RecognitionSettings()
     library: LibrarySettings = LibrarySettings()
+    sessions: SessionSettings = SessionSettings()
+    game: GameSettings = GameSettings()
 
     #: Directory relative paths in this config are resolved against (not a YAML key).
     base_dir: Path = Field(default=Path("."), exclude=True)

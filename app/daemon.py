@@ -20,6 +20,7 @@ import ctypes
 import logging
 import os
 import signal
+import socket
 import sys
 import threading
 import time
@@ -29,17 +30,24 @@ from typing import Any
 
 from adapters.base import Adapter, NaomiError, NotReady
 from adapters.messages import (
+    SUFFIX_ADD_CHILD,
+    SUFFIX_CHILD,
+    SUFFIX_CHILDREN,
     SUFFIX_ESTOP,
     SUFFIX_HEARD,
     SUFFIX_MOTION_DONE,
     SUFFIX_MOVEMENTS,
+    SUFFIX_REPORT,
+    SUFFIX_SESSIONS,
     SUFFIX_SKELETON,
     SUFFIX_STATE,
     SUFFIX_STATUS,
     AdapterStatus,
+    AddChild,
     EStop,
     JointState,
     MotionDone,
+    SetChild,
     SkeletonFrame,
     Status,
     Utterance,
@@ -47,9 +55,11 @@ from adapters.messages import (
 from app.bus import Bus
 from app.config import AppConfig
 from app.cpu_latency import CpuLatencyRequest
+from app.game import SignatureScorer
 from app.library import MovementLibrary
 from app.machine_outputs import BusEmitter, BusRobot, BusSpeech, CommandGate
-from app.store import Store
+from app.sessions import SessionKeeper
+from app.store import ChildNotFoundError, Store
 from app.wiring import adapter_context, build_adapter
 from fsm import commands
 from fsm.interfaces import Options
@@ -113,6 +123,8 @@ def fsm_options(cfg: AppConfig) -> Options:
         mirror=cfg.imitation.mirror,
         timeouts=f.timeouts.model_dump(),
         check_agreement=f.check_agreement,
+        game_movements=cfg.game.movements_per_round,
+        game_copy_seconds=cfg.game.copy_seconds,
     )
 
 
@@ -209,6 +221,7 @@ class Daemon:
         self.emitter: BusEmitter | None = None
         self.robot: BusRobot | None = None
         self.cpu_latency: CpuLatencyRequest | None = None
+        self.keeper: SessionKeeper | None = None
 
     # lifecycle ---------------------------------------------------------------
 
@@ -230,8 +243,24 @@ class Daemon:
             self.cpu_latency = CpuLatencyRequest(cfg.imitation.cpu_latency_us)
             self.cpu_latency.hold()
         self.store.setup()
-        self.store.begin_session({"robot_id": cfg.robot_id, "pid": os.getpid()})
+        self.keeper = SessionKeeper(
+            self.store,
+            emit=self._emit,
+            reject=self.bus.reject,
+            on_child=self._on_child,
+            skeleton_hz=cfg.sessions.skeleton_hz,
+            robot_hz=cfg.sessions.robot_hz,
+            flush_seconds=cfg.sessions.flush_seconds,
+            info={"robot_id": cfg.robot_id, "pid": os.getpid(), "host": socket.gethostname()},
+        )
+        try:
+            self.keeper.begin(cfg.sessions.child)
+        except ChildNotFoundError as err:
+            self.bus.close()
+            self.store.close()
+            raise NaomiError(str(err)) from err
         self.library = MovementLibrary(cfg, self.store)
+        self._on_child(self.keeper.child)
         # the bus answers from now on: ``status`` says "starting" and what it does
         self.bus.serve(SUFFIX_STATUS, lambda _: self.status())
         self.bus.serve(
@@ -239,6 +268,7 @@ class Daemon:
             lambda _: self.library.names() if self.started and self.library else [],
         )
         self.bus.serve(f"{SUFFIX_MOVEMENTS}/*", self._movement_info)
+        self._serve_therapy()
         self.bus.watch_alive(self._on_alive)
         self.bus.declare_alive("daemon")
         if not self._setup_library(stop):
@@ -256,6 +286,7 @@ class Daemon:
             background=self.worker,
             detector=_calibration_detector(cfg),
             robot_ready=not cfg.fsm.require_robot,
+            scorer=SignatureScorer(self.store, self.library.names, cfg.game.movements),
         )
         self._subscribe()
         self._fsm_thread = threading.Thread(target=self.machine.run, name="naomi-fsm", daemon=True)
@@ -396,9 +427,12 @@ class Daemon:
         languages = tuple(self.cfg.languages)
         clock = time.monotonic
         link = self.link
+        keeper = self.keeper
+        assert keeper is not None
 
         def on_skeleton(msg: SkeletonFrame) -> None:
             machine.post(Frame(msg.t, msg.joints, clock()))
+            keeper.frame(msg.t, msg.joints)
 
         def on_heard(msg: Utterance) -> None:
             langs = (msg.lang,) if msg.lang in languages else languages
@@ -415,6 +449,7 @@ class Daemon:
             link.state_seen()
             angles = msg.as_dict()
             robot.on_state(angles)
+            keeper.robot_state(angles)
             if machine.wants_robot_angles:
                 machine.post(RobotAngles(angles, clock()))
 
@@ -426,6 +461,8 @@ class Daemon:
         self.bus.subscribe(SUFFIX_ESTOP, EStop, on_estop)
         self.bus.subscribe(SUFFIX_STATE, JointState, on_state)
         self.bus.subscribe(SUFFIX_MOTION_DONE, MotionDone, on_done)
+        self.bus.subscribe(SUFFIX_CHILD, SetChild, keeper.request_child)
+        self.bus.subscribe(SUFFIX_ADD_CHILD, AddChild, keeper.request_add)
 
     def _check_links(self) -> None:
         """Warn when the configuration connects somewhere but nothing answered."""
@@ -488,6 +525,8 @@ class Daemon:
                 adapter.close()
             except Exception:
                 log.exception("adapter %s did not close cleanly", name)
+        if self.keeper is not None:
+            self.keeper.close()
         self.bus.close()
         if self.setup_running:
             try:
@@ -539,6 +578,8 @@ class Daemon:
             movements=self.library.names() if self.started and self.library else [],
             estop=self.gate.latched,
             doing=doing,
+            child=self.keeper.child if self.keeper is not None else None,
+            session=self.keeper.session if self.keeper is not None else None,
         )
 
     def _adapter_status(self) -> dict[str, AdapterStatus]:
@@ -550,6 +591,42 @@ class Daemon:
             if isinstance(detail, str):
                 out[name] = AdapterStatus(alive=self.alive.get(name, False), detail=detail)
         return dict(sorted(out.items()))
+
+    # children, sessions, reports ------------------------------------------------
+
+    def _emit(self, kind: str, **fields: Any) -> None:
+        if self.emitter is not None:
+            self.emitter.event(kind, **fields)
+
+    def _on_child(self, child: str | None) -> None:
+        """The child changed: the library is told (its per-child adaptation)."""
+        if self.library is not None:
+            self.library.set_child(child)
+
+    def _serve_therapy(self) -> None:
+        """The queryables of the contract for children, sessions and reports
+        (``/work/notes/contract_15_16.md``; README "For therapists")."""
+        from app import therapy
+
+        store = self.store
+        self.bus.serve_query(SUFFIX_CHILDREN, lambda _r, _p: therapy.child_list(store))
+        self.bus.serve_query(
+            f"{SUFFIX_CHILDREN}/*",
+            lambda rel, _p: therapy.child_detail(store, rel.rsplit("/", 1)[-1]),
+        )
+        self.bus.serve_query(
+            SUFFIX_SESSIONS, lambda _r, p: therapy.session_list(store, p.get("child")),
+        )
+        self.bus.serve_query(
+            f"{SUFFIX_SESSIONS}/*",
+            lambda rel, _p: therapy.session_detail(store, rel.rsplit("/", 1)[-1]),
+            background=True,
+        )
+        self.bus.serve_query(
+            f"{SUFFIX_REPORT}/*",
+            lambda rel, p: therapy.report(store, rel.rsplit("/", 1)[-1], p.get("from")),
+            background=True,
+        )
 
     def _movement_info(self, suffix: str) -> Any:
         name = suffix.rsplit("/", 1)[-1]

@@ -175,6 +175,9 @@ class MovementLibrary:
         self._after_lock = threading.Lock()
         #: What :meth:`setup` is doing (the daemon's ``status`` while it starts).
         self.doing = "not started"
+        #: The child profile of the current session (None: no child chosen); set by
+        #: the daemon through :meth:`set_child`.
+        self.child: str | None = None
 
     # lifecycle ---------------------------------------------------------------
 
@@ -193,6 +196,11 @@ class MovementLibrary:
         self._doing("warming up")
         self._warm_up()
         self._doing("ready")
+
+    def set_child(self, child: str | None) -> None:
+        """The child who plays from now on (None: nobody in particular). Movements
+        learned from now on name them in their provenance (``"child"``)."""
+        self.child = child
 
     def _doing(self, what: str) -> None:
         self.doing = what
@@ -350,6 +358,7 @@ class MovementLibrary:
                 "durations_s": [round(d.duration, 3) for d in demos],
                 "n_components": sig.n_components,
                 "n_clusters": sig.n_clusters,
+                **({"child": self.child} if self.child else {}),
             },
             replace=True,
         )

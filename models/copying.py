@@ -50,11 +50,13 @@ FloatArray = NDArray[np.float64]
 
 #: Score at or above which a copy looks like the movement shown ("very good"):
 #: chosen by bench/copy_me.py at the best separation (Youden's J) of same-motion from
-#: different-motion performances of the tuning participants.
-GOOD: Final[float] = 35.0
+#: different-motion performances of the tuning participants (46.4; held out: 88 % of
+#: same-motion copies and 29 % of different ones reach it).
+GOOD: Final[float] = 46.0
 #: Score at or above which a copy is praised as "just like me": at most 2 % of the
-#: tuning participants' different-motion performances reach it.
-GREAT: Final[float] = 55.0
+#: tuning participants' different-motion performances reach it (held out: 28 % of
+#: same-motion copies, 2.9 % of different ones).
+GREAT: Final[float] = 59.0
 
 Praise = Literal["great", "good", "try"]
 

@@ -48,10 +48,12 @@ class SyntheticSession:
     height_m: float
 
 
-def _keys_for_arm(rng: np.random.Generator, limited: bool) -> tuple[list[FloatArray],
-                                                                    dict[str, float]]:
-    """Key poses (elev, plane, rot, elbow) in radians of one arm's routine."""
-    scale = rng.uniform(0.45, 0.8) if limited else 1.0
+def _keys_for_arm(rng: np.random.Generator, limited: bool,
+                  limit: float | None = None) -> tuple[list[FloatArray], dict[str, float]]:
+    """Key poses (elev, plane, rot, elbow) in radians of one arm's routine; a limited
+    arm reaches a share ``limit`` (0.45–0.8 at random when None) of the full range."""
+    drawn = rng.uniform(0.45, 0.8)
+    scale = (drawn if limit is None else limit) if limited else 1.0
     flex = math.radians(rng.uniform(70, 175) * scale + (1 - scale) * 40)
     flex_plane = math.radians(rng.uniform(65, 115))
     abd = math.radians(rng.uniform(60, 170) * scale + (1 - scale) * 35)
@@ -126,15 +128,27 @@ def _noise(frames: FloatArray, rng: np.random.Generator) -> FloatArray:
     return out
 
 
-def synthetic_session(seed: int, *, noise: bool = True) -> SyntheticSession:
-    """One person's routine (about 25 s at 30 Hz); see the module docstring."""
+def synthetic_session(
+    seed: int,
+    *,
+    noise: bool = True,
+    body: Body | None = None,
+    limited_side: str | None = None,
+    limit: float | None = None,
+) -> SyntheticSession:
+    """One person's routine (about 25 s at 30 Hz); see the module docstring. ``body``,
+    ``limited_side`` (``left``, ``right`` or ``none``) and ``limit`` (the share of the
+    full range the limited arm reaches) are drawn from ``seed`` when None (the same
+    child over several sessions: one body, a limit that grows)."""
     rng = np.random.default_rng(seed)
-    body = Body.random(rng, (1.0, 1.85))
-    limited_side = rng.choice(["left", "right", "none"])
+    drawn_body = Body.random(rng, (1.0, 1.85))
+    body = drawn_body if body is None else body
+    drawn_side = str(rng.choice(["left", "right", "none"]))
+    limited_side = drawn_side if limited_side is None else limited_side
     paths: dict[str, FloatArray] = {}
     targets: dict[str, dict[str, float]] = {}
     for side in SIDES:
-        keys, tg = _keys_for_arm(rng, limited=(side == limited_side))
+        keys, tg = _keys_for_arm(rng, limited=(side == limited_side), limit=limit)
         paths[side] = _path(keys, rng)
         targets[side] = tg
     t_len = max(len(p) for p in paths.values())

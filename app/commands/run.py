@@ -14,10 +14,15 @@ HELP = "start the naomi daemon (Ctrl-C or SIGTERM stops it cleanly)"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    pass
+    p.add_argument(
+        "--child", default=None, metavar="ID",
+        help="the child profile the session belongs to (naomi children add ID first)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.child is not None:
+        args.overrides = [*args.overrides, f"sessions.child={args.child}"]
     cfg = config_from_args(args)
     import threading
 
