@@ -360,15 +360,23 @@ class Bus:
 
         def respond(query: zenoh.Query, rel: str, params: dict[str, str]) -> None:
             try:
-                value = answer(rel, params)
-            except Exception as err:
-                log.exception("queryable %s failed", suffix)
-                query.reply_err(json.dumps({"error": str(err)}))
-                return
-            if value is None:
-                return
-            text = value.model_dump_json() if isinstance(value, Message) else json.dumps(value)
-            query.reply(self.key(rel), text, encoding=zenoh.Encoding(JSON))
+                try:
+                    value = answer(rel, params)
+                except Exception as err:
+                    log.exception("queryable %s failed", suffix)
+                    query.reply_err(json.dumps({"error": str(err)}))
+                    return
+                if value is None:
+                    return
+                text = (
+                    value.model_dump_json() if isinstance(value, Message) else json.dumps(value)
+                )
+                query.reply(self.key(rel), text, encoding=zenoh.Encoding(JSON))
+            finally:
+                if background:
+                    # the query ends (the asker stops waiting) when it is dropped; off
+                    # Zenoh's callback nothing else drops it in time
+                    query.drop()
 
         def handler(query: zenoh.Query) -> None:
             requested = str(query.key_expr)
@@ -409,6 +417,7 @@ class Bus:
                 job()
             except Exception:
                 log.exception("a background answer failed")
+            del job  # (it holds the query until the next one otherwise)
 
     def get(self, suffix: str, timeout: float = 5.0) -> list[Any]:
         """Query ``suffix`` and return the decoded JSON replies."""

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import base64
 import re
+import time
 from collections.abc import Iterator
 from contextlib import ExitStack
 from dataclasses import dataclass
@@ -127,7 +128,10 @@ def test_children_sessions_and_the_report_are_queryable(world: World) -> None:
     ids = [s["id"] for s in listed]
     assert ids == sorted(ids, reverse=True)  # newest first
     assert "error" in _one(c.get("sessions/999999"), "sessions/999999")
+    asked = time.monotonic()
     report = _one(c.get("report/ana", timeout=60), "report/ana")
+    # answered off Zenoh's thread, the query still ends with its answer (not at timeout)
+    assert time.monotonic() - asked < 30
     assert report["child"] == "ana"
     html = report["html"]
     assert "Progress report" in html and "Ana" in html
