@@ -127,6 +127,7 @@ EVENT_KINDS: Final[tuple[str, ...]] = (
     "robot_link",
     "demo_rejected",
     "child",
+    "child_added",
     "game_started",
     "game_score",
     "game_ended",
