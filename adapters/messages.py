@@ -450,15 +450,28 @@ def validate_child_id(value: object) -> str:
     for ch in value:
         ok = ch in "_-" or ch.isdigit() or (ch.isalpha() and ch == ch.lower())
         if not ok or not ch.isprintable() or ch.isspace():
+            hint = unicodedata.normalize("NFC", "_".join(value.lower().split()))
+            maybe = (
+                f" (did you mean {hint!r}?)"
+                if hint and hint != value and _child_id_ok(hint) else ""
+            )
             raise ValueError(
                 f"child id {value!r} contains {ch!r}: an id is lower-case letters, digits, "
-                "'_' and '-' (e.g. ana or p07)"
+                f"'_' and '-' (e.g. ana or p07){maybe}"
             )
     if value[0] in "_-":
         raise ValueError(f"child id {value!r} must start with a letter or a digit")
     if unicodedata.normalize("NFC", value) != value:
         raise ValueError(f"child id {value!r} is not in Unicode normal form NFC")
     return value
+
+
+def _child_id_ok(value: str) -> bool:
+    try:
+        validate_child_id(value)
+    except ValueError:
+        return False
+    return True
 
 
 ChildId = Annotated[str, AfterValidator(validate_child_id)]

@@ -65,7 +65,8 @@ def test_profiles_are_created_listed_and_survive_a_restart(tmp_path: Path) -> No
 
 @pytest.mark.parametrize(
     ("field", "value", "words"),
-    [("child", "Ana", "contains 'A'"), ("child", "a b", "contains ' '"),
+    [("child", "Ana", "contains 'A'.*did you mean 'ana'"),
+     ("child", "a b", "contains ' '.*did you mean 'a_b'"),
      ("child", "-x", "start with a letter"), ("child", "x" * 33, "at most 32"),
      ("birth_year", 1850, "birth_year"), ("dominant_arm", "both", "dominant_arm"),
      ("notes", "n" * 3000, "notes")],

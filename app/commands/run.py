@@ -22,6 +22,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     if args.child is not None:
+        from adapters.base import NaomiError
+        from adapters.messages import validate_child_id
+
+        try:
+            validate_child_id(args.child)
+        except ValueError as err:
+            raise NaomiError(f"--child: {err}") from None
         args.overrides = [*args.overrides, f"sessions.child={args.child}"]
     cfg = config_from_args(args)
     import threading
