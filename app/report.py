@@ -168,7 +168,7 @@ def _session_axis(ax: Any, rows: Sequence[SessionRow]) -> None:
 
 def figure_sessions(rows: Sequence[SessionRow]) -> str:
     """Minutes in view and moving per session (bars), movements performed (dots)."""
-    fig = _new_figure(7.5, 2.8)
+    fig = _new_figure(7.5, 3.1)
     ax = fig.add_subplot(1, 1, 1)
     x = np.arange(1, len(rows) + 1)
     seen = [_minutes((r.measures.get("activity") or {}).get("seconds_seen")) for r in rows]
@@ -185,7 +185,9 @@ def figure_sessions(rows: Sequence[SessionRow]) -> str:
     ax2.set_ylim(bottom=0)
     handles = ax.get_legend_handles_labels()
     h2 = ax2.get_legend_handles_labels()
-    ax.legend(handles[0] + h2[0], handles[1] + h2[1], fontsize=7, loc="upper left")
+    # below the axes: over the bars it would hide the first session
+    fig.legend(handles[0] + h2[0], handles[1] + h2[1], fontsize=7, ncol=3,
+               loc="outside lower center")
     ax.set_title("Sessions over time", fontsize=10)
     return _figure_png(fig)
 
@@ -238,7 +240,7 @@ def figure_asymmetry(rows: Sequence[SessionRow]) -> str:
     ax.axhline(0, color="black", lw=0.8)
     ax.set_ylabel("left − right (°)", fontsize=8)
     _session_axis(ax, rows)
-    ax.legend(fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.35))
+    fig.legend(fontsize=7, ncol=4, loc="outside lower center")
     ax.set_title("Difference between the arms, left − right (positive: the left arm "
                  "reached further;\nelbow extension: positive = the left elbow less straight)",
                  fontsize=9)

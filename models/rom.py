@@ -65,11 +65,14 @@ HOLD_S: Final[float] = 0.3
 HANGING_DEG: Final[float] = 20.0
 #: Half-width (degrees) of the flexion (around 90°) and abduction (around 0°) sectors.
 SECTOR_DEG: Final[float] = 45.0
-#: Hand/elbow speed (shoulder widths per second, after smoothing over
-#: :data:`SMOOTH_S`) above which an arm counts as moving. A still child's Kinect
-#: jitter stays below it; a slow, deliberate reach is well above (bench/rom.py).
+#: Hand/elbow speed (shoulder widths per second, see :func:`arm_speed`) above which an
+#: arm counts as moving. A still person under the Kinect-v1-like sensor model stays
+#: below it (99th percentile about 0.4); a slow, deliberate reach is well above.
 MOVING_SPEED: Final[float] = 0.5
+#: Positions are smoothed over this many seconds before speeds are taken.
 SMOOTH_S: Final[float] = 0.3
+#: Speeds are displacements over this many seconds (centred).
+SPEED_WINDOW_S: Final[float] = 0.4
 #: Shortest movement bout (s) and longest pause inside one (s).
 BOUT_MIN_S: Final[float] = 0.5
 BOUT_GAP_S: Final[float] = 0.5
@@ -325,22 +328,31 @@ def _smooth(x: FloatArray, times: FloatArray, seconds: float) -> FloatArray:
 
 def arm_speed(frames: FloatArray, times: FloatArray, side: Side) -> FloatArray:
     """The faster of the ``side`` elbow and hand, relative to the torso, in shoulder
-    widths per second, smoothed over :data:`SMOOTH_S` (T,); NaN where not seen."""
+    widths per second (T,); NaN where not seen. Positions are smoothed over
+    :data:`SMOOTH_S` first and the speed is the displacement over
+    :data:`SPEED_WINDOW_S` (centred), so the camera's frame-to-frame jitter does not
+    look like movement."""
     arr, t = _check(frames, times)
+    out = np.full(arr.shape[0], np.nan)
     if arr.shape[0] < 2:
-        return np.full(arr.shape[0], np.nan)
+        return out
     width = _shoulder_width(arr)
     centre = arr[:, _TORSO]
     _, e, h = _ARM[side]
+    dt = float(np.median(np.diff(t)))
+    k = max(1, round(0.5 * SPEED_WINDOW_S / max(dt, 1e-3)))
+    if arr.shape[0] <= 2 * k:
+        return out
+    span = t[2 * k :] - t[: -2 * k]
     speeds = []
-    dt = np.diff(t)
     for j in (e, h):
         rel = (arr[:, j] - centre) / width
-        v = np.linalg.norm(np.diff(rel, axis=0), axis=1) / dt
-        v = np.where(dt <= MAX_GAP_S, v, np.nan)
-        speeds.append(np.concatenate([[v[0]], v]))
-    fastest = np.fmax(speeds[0], speeds[1])
-    return _smooth(fastest, t, SMOOTH_S)
+        rel = np.stack([_smooth(rel[:, c], t, SMOOTH_S) for c in range(3)], axis=1)
+        v = np.full(arr.shape[0], np.nan)
+        v[k:-k] = np.linalg.norm(rel[2 * k :] - rel[: -2 * k], axis=1) / span
+        v[k:-k] = np.where(span <= SPEED_WINDOW_S + MAX_GAP_S, v[k:-k], np.nan)
+        speeds.append(v)
+    return np.asarray(np.fmax(speeds[0], speeds[1]))
 
 
 @dataclass(frozen=True)

@@ -119,3 +119,24 @@ def test_plausible_values_on_real_children_and_adults(shared_data: Path) -> None
         y = np.mean([t[side] for t in tops["Make-the-letter-Y"]])
         plane = np.mean([t[side] for t in tops["Fly-like-an-airplane"]])
         assert y > plane + 20, (side, y, plane)
+
+
+def test_time_moving_ignores_the_cameras_jitter_and_counts_the_movements() -> None:
+    from tests.rom_people import _noise
+
+    clean = synthetic_session(10, noise=False)
+    noisy = synthetic_session(10)
+    idx = np.arange(0, len(clean.times), STEP)
+    t = clean.times[idx]
+    # a child holding still in front of a Kinect-like sensor is not moving
+    still = _noise(np.repeat(clean.frames[:1], len(clean.times), axis=0),
+                   np.random.default_rng(0))[idx]
+    held = rom.activity(still, t)
+    assert held.seconds_seen == pytest.approx(t[-1] - t[0], abs=0.5)
+    assert held.seconds_moving <= 0.5 and held.bouts == 0
+    # the routine's reaches (about half of it; the rest is holding poses) are counted
+    # the same with and without sensor noise
+    a, b = rom.activity(clean.frames[idx], t), rom.activity(noisy.frames[idx], t)
+    assert 0.3 * a.seconds_seen < a.seconds_moving < 0.8 * a.seconds_seen
+    assert b.seconds_moving == pytest.approx(a.seconds_moving, rel=0.2)
+    assert 4 <= b.bouts <= 14
