@@ -197,7 +197,9 @@ class MovementLibrary:
         self.doing = "not started"
         self._cache = ClassifierCache(cfg.resolve(cfg.library.cache))
         self._base_key = ""
-        self._child: str | None = None
+        #: The child profile of the current session (None: no child chosen); set by
+        #: the daemon through :meth:`set_child`.
+        self.child: str | None = None
 
     # lifecycle ---------------------------------------------------------------
 
@@ -213,6 +215,8 @@ class MovementLibrary:
         if self._names:
             self._doing(f"loading or training the classifier ({len(self._names)} movements)")
         self._classifier = self._load_or_train() if self._names else None
+        if self.child:  # chosen before the classifier was ready: their own examples now
+            self.set_child(self.child)
         self._doing("warming up")
         self._warm_up()
         self._doing("ready")
@@ -361,12 +365,31 @@ class MovementLibrary:
             return r.best, clf.decision_features([window], user=self._user())[0]
 
     def _user(self) -> str:
-        return self._child if self._child else SESSION_USER
+        return self.child if self.child else SESSION_USER
 
     def set_child(self, child: str | None) -> None:
-        """Answer for ``child`` from now on (None: no child chosen), with their own
-        confirmed examples."""
-        self._child = child or None
+        """The child who plays from now on (None: nobody in particular): answers use
+        their own confirmed examples (kept in the store with their profile, loaded
+        here), and movements learned from now on name them in their provenance
+        (``"child"``)."""
+        child = child or None
+        with self._clf_lock:
+            self.child = child
+            clf = self._classifier
+            if clf is None or child is None:
+                return
+            clf.forget_user(child)
+            kept = self.store.adaptations(child)
+            used = 0
+            for a in kept:
+                if a.movement in clf.movements_:
+                    clf.adapt(a.movement, np.asarray(a.frames, dtype=np.float64), user=child)
+                    used += 1
+        if kept:
+            log.info(
+                "recognition adapted to %s: %d confirmed windows (%d of movements no "
+                "longer known)", child, used, len(kept) - used,
+            )
 
     def wait_updated(self, timeout: float | None = None) -> bool:
         """Wait until the classifier knows every movement learned so far (its update
@@ -417,6 +440,7 @@ class MovementLibrary:
                 "durations_s": [round(d.duration, 3) for d in demos],
                 "n_components": sig.n_components,
                 "n_clusters": sig.n_clusters,
+                **({"child": self.child} if self.child else {}),
             },
             replace=True,
         )
@@ -516,8 +540,9 @@ class MovementLibrary:
 
     def adapt(self, name: str, frames: FloatArray, times: FloatArray) -> None:
         """:meth:`fsm.interfaces.Library.adapt`: the window ``frames`` (T, 15, 3) was
-        confirmed to be ``name``: it joins the movement for the current child (or, with
-        no child chosen, for the rest of this run); no retraining."""
+        confirmed to be ``name``: it joins the movement for the current child, kept in
+        the store with their profile (with no child chosen: for the rest of this run
+        only); no retraining."""
         window = at_rate(frames, times, CLASSIFIER_RATE_HZ)
         t0 = time.perf_counter()
         with self._clf_lock:
@@ -526,9 +551,14 @@ class MovementLibrary:
                 log.warning("cannot adapt to %r: the classifier does not know it", name)
                 return
             clf.adapt(name, window, user=self._user())
+        if self.child:  # kept with the child's profile: it holds after a restart
+            try:
+                self.store.save_adaptation(self.child, name, window.astype(np.float32))
+            except Exception as err:  # the answer still adapts for this run
+                log.warning("could not keep %s's confirmed %r: %s", self.child, name, err)
         log.info(
             "recognition adapted to %s: %r (%.0f ms)",
-            self._child or "this session", name, 1000 * (time.perf_counter() - t0),
+            self.child or "this session", name, 1000 * (time.perf_counter() - t0),
         )
 
     def info(self, name: str) -> MovementInfo | None:

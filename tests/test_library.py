@@ -88,7 +88,8 @@ def test_the_builtin_goodbye_waves_back_with_one_arm_raised(builtin_store: Store
     lsp, rsp = a[:, names.index("LShoulderPitch")], a[:, names.index("RShoulderPitch")]
     # the left arm rises to shoulder height or above (the forearm wave of a "hi" or the
     # whole arm overhead, whichever style the demonstrations drew), the right stays low
-    assert lsp.min() < 0.2 < 1.0 < rsp.min()
+    assert lsp.min() < 0.2  # up at shoulder height or above
+    assert rsp.min() > 1.0  # down
     frames = body_frames(np.asarray(stored.signature["trajectory"]))
     hand_x = frames[:, INDEX["right_hand"], 0]
     mid = hand_x[len(hand_x) // 4 : 3 * len(hand_x) // 4]
@@ -405,3 +406,60 @@ def test_the_shipped_decision_rule_belongs_to_the_classifier_this_code_builds(
         "naomi eval --dataset kinder-gator --data ../shared/data/kinder-gator --library "
         "--fit-decision app/data/decision-rule.json"
     )
+
+
+def test_a_childs_confirmed_windows_adapt_the_answers_and_survive_a_restart(
+    tmp_path: Path,
+) -> None:
+    """Recognition issue: a confirmed answer adapts the classifier to this child (kept
+    with their profile in the store); after a restart, choosing the child brings it
+    back; another child and no child are not adapted; renaming or deleting the
+    movement carries or drops the child's windows."""
+    cfg = config_from_dict(
+        {
+            "store": {"path": str(tmp_path / "n.db")},
+            "library": {"builtin": False, "cache": str(tmp_path / "cache")},
+        }
+    )
+
+    def demos(movement: str) -> list[Demo]:
+        out = []
+        for rep in range(3):
+            times, frames = perform(
+                movement, Body.from_height(1.2), duration_s=3.0, style=2, rng=rep
+            )
+            out.append(Demo("body", times, frames))
+        return out
+
+    times, frames = perform("clapping", Body.from_height(1.3), duration_s=3.0, rng=21)
+    with Store(tmp_path / "n.db") as store:
+        store.add_child("ana")
+        store.add_child("bo")
+        lib = MovementLibrary(cfg, store)
+        lib.setup()
+        assert lib.learn(demos("clapping"), "clap") == "clap"
+        assert lib.learn(demos("raise_arms"), "arms_up") == "arms_up"
+        lib.wait_updated()
+        lib.set_child("ana")
+        lib.adapt("clap", frames, times)
+        assert [a.movement for a in store.adaptations("ana")] == ["clap"]
+        assert lib._classifier.personal_size("ana") == {"clap": 1}
+    with Store(tmp_path / "n.db") as store:  # the daemon starts again
+        lib = MovementLibrary(cfg, store)
+        lib.set_child("ana")  # as `naomi run --child ana` does, before the classifier is ready
+        lib.setup()
+        assert lib._classifier.personal_size("ana") == {"clap": 1}
+        lib.set_child("bo")
+        lib.set_child("ana")  # chosen again: loaded again, not twice
+        assert lib._classifier.personal_size("ana") == {"clap": 1}
+        lib.set_child("bo")
+        assert lib._classifier.personal_size("bo") == {}
+        assert store.adaptations("bo") == []
+        lib.set_child(None)
+        lib.adapt("clap", frames, times)  # no child: this run only
+        assert store.adaptations("bo") == [] and len(store.adaptations("ana")) == 1
+        assert lib.rename("clap", "big clap") == "big_clap"
+        assert [a.movement for a in store.adaptations("ana")] == ["big_clap"]
+        assert store.delete("big_clap")
+        assert store.adaptations("ana") == []
+
