@@ -68,7 +68,7 @@ TRAIN_DURATION_S: tuple[float, float] = (3.5, 9.0)
 #: Seconds the robot gets to reach a reproduction's first pose.
 LEAD_IN_S = 0.8
 #: Bumped when the way the library or its classifier is built changes (invalidates caches).
-LIBRARY_VERSION = 5
+LIBRARY_VERSION = 6
 #: The decision rule calibrated on real people for the classifier this code builds.
 DECISION_RULE_FILE = Path(__file__).with_name("data") / "decision-rule.json"
 #: The user a confirmed answer adapts the classifier to when no child is chosen (for
@@ -674,7 +674,9 @@ def train_base(store: Store, cfg: AppConfig, seed: int = 0) -> Any:
     ]
     clf = classifier_from_settings(cfg.recognition, seed, rate_hz=CLASSIFIER_RATE_HZ)
     windows, labels = training_windows(sorted(builtin), seed)
-    return clf.fit(windows, labels)
+    # every window is another synthetic person already: no augmented variants (five
+    # times fewer rows, so that teaching a movement stays well under a second)
+    return clf.fit(windows, labels, augment=False)
 
 
 def train_classifier(store: Store, cfg: AppConfig, seed: int = 0) -> Any:

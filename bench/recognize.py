@@ -33,6 +33,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -135,13 +136,13 @@ def _library(override: dict[str, object] | None) -> _LibraryTimes:
     store; ``override``: other ``recognition`` settings; the base classifier comes from
     the configured cache when it holds it, else it is trained and cached): the median and
     p95 time (ms) of :meth:`MovementLibrary.classify` (resampling, classifier, decision)
-    on 48 synthetic windows like the real ones, the seconds to teach "punch" (3
+    on 48 synthetic 5 s windows like the real ones, the seconds to teach "punch" (3
     demonstrations; median of 3 tries on restored copies), and the time to adapt to one
     confirmed window including the next answer for that child (median of 8)."""
     import tempfile
 
     from app.config import config_from_dict
-    from app.library import MovementLibrary, training_windows
+    from app.library import TRAIN_LEAD_IN, MovementLibrary
     from app.store import Store
 
     overrides: dict[str, object] = {"recognition": override or {}}
@@ -151,15 +152,22 @@ def _library(override: dict[str, object] | None) -> _LibraryTimes:
             cfg = config_from_dict({**overrides, "store": {"path": f"{tmp}/naomi.db"},
                                     "library": {"cache": f"{tmp}/cache"}})  # fmt: skip
         with Store(cfg.resolve(cfg.store.path)) as store:
+            store.add_child("bench-child")
             lib = MovementLibrary(cfg, store)
             t0 = time.perf_counter()
             lib.setup()
             fit_s = time.perf_counter() - t0
             clf = lib._classifier
-            windows, labels = training_windows(LIBRARY_MOVEMENTS, seed=7)
-            pick = np.linspace(0, len(windows) - 1, 48).astype(int)  # library and background
-            probe = [windows[i] for i in pick]
-            names = [labels[i] for i in pick]
+            # windows as the daemon records them (fsm.record_seconds), of the library's
+            # movements and of movements it must not take for its own
+            from models.human.sensor import KINECT_V1
+            from models.human.vocabulary import NOT_LIBRARY_MOVEMENTS
+
+            common: dict[str, Any] = {"duration_s": (cfg.fsm.record_seconds,) * 2,
+                                      "lead_in": TRAIN_LEAD_IN, "sensor": KINECT_V1}  # fmt: skip
+            probe, names = synthetic_dataset(LIBRARY_MOVEMENTS, 4, rng=7, **common)
+            other, other_names = synthetic_dataset(NOT_LIBRARY_MOVEMENTS[:16], 1, rng=8, **common)
+            probe, names = probe + other, names + other_names
             times = [np.arange(len(w)) / 30.0 for w in probe]
             for w, t in zip(probe[:5], times[:5], strict=True):
                 lib.classify(w, t)

@@ -352,6 +352,8 @@ class MovementClassifier:
         windows: Sequence[FloatArray],
         labels: Sequence[str],
         groups: Sequence[object] | None = None,
+        *,
+        augment: bool = True,
     ) -> MovementClassifier:
         """Train on ``windows``, replacing any previous training.
 
@@ -363,6 +365,10 @@ class MovementClassifier:
         groups : sequence, optional
             Which windows belong together for the held-out calibration (e.g. the
             participant); by default every window is its own group.
+        augment : bool
+            Train ``n_augment`` random variants of each window too (default). False for
+            windows that are varied already (e.g. many synthetic people): fewer rows,
+            faster fits and :meth:`add_class`; movements added later are augmented.
 
         Returns
         -------
@@ -382,7 +388,10 @@ class MovementClassifier:
         rng = np.random.default_rng([self.random_state, 0])
         for name in sorted(set(labs)):
             idx = [i for i, lab in enumerate(labs) if lab == name]
-            self._append(name, [ws[i] for i in idx], gid[idx], rng, None, positions=idx)
+            self._append(
+                name, [ws[i] for i in idx], gid[idx], rng, None, positions=idx,
+                n_augment=None if augment else 0,
+            )  # fmt: skip
         self._refit()
         return self
 
@@ -517,6 +526,7 @@ class MovementClassifier:
         mirror: bool | None,
         *,
         positions: Sequence[int] | None = None,
+        n_augment: int | None = None,
     ) -> None:
         self._training.append(
             name,
@@ -524,7 +534,7 @@ class MovementClassifier:
             groups,
             rng,
             extractor=self._extractor,
-            n_augment=self.n_augment,
+            n_augment=self.n_augment if n_augment is None else n_augment,
             mirror=mirror_decision(self.mirror, windows) if mirror is None else mirror,
             keep_frames=self._uses_frames,
             positions=positions,
