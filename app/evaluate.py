@@ -489,20 +489,24 @@ def _user_adapted_msr(
                 rest.append(it)
             else:
                 first[it.label] = it
-        for it in first.values():
-            t = time.perf_counter()
-            clf.adapt(it.label, it.frames, user)
-            seconds.append(time.perf_counter() - t)
-        proba = clf.predict_proba([it.frames for it in rest], user)
-        movements = list(clf.classes_)
-        y += [it.label for it in rest]
-        pred += [movements[int(i)] for i in proba.argmax(axis=1)]
-        clf.forget_user(user)
+        if rest:
+            for it in first.values():
+                t = time.perf_counter()
+                clf.adapt(it.label, it.frames, user)
+                seconds.append(time.perf_counter() - t)
+            proba = clf.predict_proba([it.frames for it in rest], user)
+            movements = list(clf.classes_)
+            y += [it.label for it in rest]
+            pred += [movements[int(i)] for i in proba.argmax(axis=1)]
+            clf.forget_user(user)
         bar.step(f"user-adapted: subject {subject}")
     sec = Section(
         "user-adapted: each test subject's first repetition of each action confirmed "
         f"(adapt, no refit), their other {len(y)} repetitions classified"
     )
+    if not y:
+        sec.notes.append("no test subject has a second repetition of an action (subset)")
+        return sec
     sec.results.append(score("dbmm", y, pred, classes))
     sec.notes.append(
         f"adapting to one confirmed window: median {1000 * float(np.median(seconds)):.1f} ms, "

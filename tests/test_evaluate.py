@@ -57,7 +57,8 @@ def test_msr_smoke_run(shared_data: Path) -> None:
     report = evaluate.evaluate_msr(
         shared_data / "msr-action3d", rejection=False, progress=False, max_per_class=1
     )
-    (section,) = report.sections
+    section, adapted = report.sections
+    assert adapted.title.startswith("user-adapted") and adapted.results == []  # one each
     # the DBMM's third member (Moving Pose NN) reports its own accuracy too
     assert [r.method for r in section.results] == ["svm", "nb", "pose-nn", "dbmm"]
     for r in section.results:
@@ -94,6 +95,11 @@ def test_cli_eval_quick_with_plot_and_json(
     data = json.loads(js.read_text())
     assert data["dataset"] == "msr-action3d"
     assert {r["method"] for r in data["sections"][0]["results"]} == {"svm", "nb", "pose-nn", "dbmm"}
+    # the user-adapted protocol: the subset's other repetitions, classified after adapt
+    adapted = data["sections"][1]
+    assert adapted["title"].startswith("user-adapted")
+    assert [r["method"] for r in adapted["results"]] == ["dbmm"]
+    assert adapted["results"][0]["n"] > 0
 
 
 def test_cli_eval_bad_path_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
