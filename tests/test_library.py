@@ -88,7 +88,8 @@ def test_the_builtin_goodbye_waves_back_with_one_arm_raised(builtin_store: Store
     lsp, rsp = a[:, names.index("LShoulderPitch")], a[:, names.index("RShoulderPitch")]
     # the left arm rises to shoulder height or above (the forearm wave of a "hi" or the
     # whole arm overhead, whichever style the demonstrations drew), the right stays low
-    assert lsp.min() < 0.2 < 1.0 < rsp.min()
+    assert lsp.min() < 0.2  # up at shoulder height or above
+    assert rsp.min() > 1.0  # down
     frames = body_frames(np.asarray(stored.signature["trajectory"]))
     hand_x = frames[:, INDEX["right_hand"], 0]
     mid = hand_x[len(hand_x) // 4 : 3 * len(hand_x) // 4]
