@@ -12,7 +12,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from adapters.base import ConfigError
 from adapters.robot.naoqi import NaoqiSettings
@@ -78,6 +85,7 @@ class Timeouts(_Strict):
     name: float = Field(
         default=8.0, gt=0.0, description="how long a name is accepted after learning"
     )
+    game_score: float = Field(default=10.0, gt=0.0, description="scoring a copy-me copy")
 
 
 class FsmSettings(_Strict):
@@ -101,6 +109,39 @@ class FsmSettings(_Strict):
     timeouts: Timeouts = Timeouts()
 
 
+class SessionSettings(_Strict):
+    """What a session records for the child's profile (``naomi run --child ID``)."""
+
+    child: str | None = Field(
+        default=None, description="the child profile of the first session (None: no child)"
+    )
+    skeleton_hz: float = Field(default=10.0, gt=0.0, le=60.0,
+                               description="rate the skeleton stream is kept at")
+    robot_hz: float = Field(default=10.0, gt=0.0, le=60.0,
+                            description="rate the robot's joint states are kept at")
+    flush_seconds: float = Field(default=1.0, gt=0.0, le=10.0,
+                                 description="how often the recordings are written")
+
+    @field_validator("child")
+    @classmethod
+    def _child_id(cls, value: str | None) -> str | None:
+        from adapters.messages import validate_child_id
+
+        return None if value is None else validate_child_id(value)
+
+
+class GameSettings(_Strict):
+    """The copy-me game."""
+
+    movements_per_round: int = Field(default=5, ge=1, le=50)
+    copy_seconds: float = Field(default=6.0, gt=0.5, le=60.0,
+                                description="how long the child has to copy a movement")
+    movements: list[str] = Field(
+        default_factory=list,
+        description="the movements the game shows (empty: every skeleton-taught movement)",
+    )
+
+
 class ImitationSettings(_Strict):
     mirror: bool = Field(default=True, description="robot as a mirror image of the user")
     speed: float = Field(default=0.3, gt=0.0, le=1.0, description="fraction of max speed")
@@ -117,12 +158,22 @@ class ImitationSettings(_Strict):
 
 
 class RecognitionSettings(_Strict):
+    """The movement classifier (``models.recognition.MovementClassifier``), as
+    ``app.recognition.classifier_from_settings`` builds it for the daemon and for
+    ``naomi eval``. The defaults are the product's; every other parameter defaults to
+    the classifier's own default."""
+
     method: Literal["dbmm", "svm", "nb"] = "dbmm"
-    mirror_one_armed: bool = Field(default=True, description="augment with the mirror image")
+    mirror: Literal["none", "one_armed", "all"] = Field(
+        default="one_armed",
+        description="movements also learned as their mirror image: none, those done "
+        "mostly with one arm, all (the former key mirror_one_armed: true/false is "
+        "accepted as one_armed/none)",
+    )
     moving_pose: bool = Field(
         default=True,
         description="the DBMM's third member: nearest neighbours of per-frame Moving Pose "
-        "descriptors (models.recognize)",
+        "descriptors (models.recognition.moving_pose)",
     )
     mp_codebook: int = Field(
         default=32,
@@ -131,11 +182,58 @@ class RecognitionSettings(_Strict):
         description="Moving Pose frames kept per movement, as k-means centres (0: every frame, "
         "much slower)",
     )
+    facing: bool = Field(default=True, description="normalise the body's facing")
+    proportions: bool = Field(default=False, description="standard bone lengths")
+    n_augment: int = Field(default=4, ge=0, le=100, description="variants per taught window")
+    C: float = Field(default=1.0, gt=0.0, description="SVM regularisation")
+    n_sub: int = Field(default=2, ge=0, le=20, description="DBMM sub-windows")
+    sub_fraction: float = Field(
+        default=0.9, gt=0.0, le=1.0, description="length of a DBMM sub-window (share)"
+    )
+    smoothing: float = Field(default=0.1, ge=0.0, lt=1.0, description="DBMM prior smoothing")
+    dynamic_weights: bool = Field(default=True, description="DBMM dynamic weight update")
+    known_recall: float = Field(
+        default=0.9, gt=0.0, le=1.0, description="share of known movements the unknown rule accepts"
+    )
+    cv_folds: int = Field(default=3, ge=2, le=20, description="folds of the held-out calibration")
+    n_components: int = Field(default=128, ge=1, le=4096, description="PCA size")
+    nb_pooling: float = Field(default=0.8, ge=0.0, le=1.0, description="NB variance pooling")
+    svm_view: tuple[str, ...] | None = Field(
+        default=None, description="feature blocks the SVM sees (null: all)"
+    )
+    nb_view: tuple[str, ...] | None = Field(
+        default=None, description="feature blocks the NB sees (null: all)"
+    )
+    mp_novelty: bool = Field(
+        default=False, description="the Moving Pose member's frame-distance unknown test"
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _former_mirror_key(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "mirror_one_armed" in data:
+            if "mirror" in data:
+                raise ValueError("give mirror or the former mirror_one_armed, not both")
+            data = dict(data)
+            data["mirror"] = "one_armed" if data.pop("mirror_one_armed") else "none"
+        return data
+
+    @field_validator("svm_view", "nb_view")
+    @classmethod
+    def _feature_blocks(cls, value: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        from models.recognition.extract import check_view
+
+        return check_view(value, "view")
 
 
 class LibrarySettings(_Strict):
     builtin: bool = Field(default=True, description="create the default movements on first start")
     cache: str = Field(default="var/library", description="cache of the trained classifier")
+    decision_rule: str = Field(
+        default="",
+        description="the decision rule (known / ask / unknown) to answer with: a file "
+        "written by naomi eval --library --fit-decision ('': the one shipped)",
+    )
 
 
 class AppConfig(_Strict):
@@ -160,6 +258,8 @@ class AppConfig(_Strict):
     imitation: ImitationSettings = ImitationSettings()
     recognition: RecognitionSettings = RecognitionSettings()
     library: LibrarySettings = LibrarySettings()
+    sessions: SessionSettings = SessionSettings()
+    game: GameSettings = GameSettings()
 
     #: Directory relative paths in this config are resolved against (not a YAML key).
     base_dir: Path = Field(default=Path("."), exclude=True)

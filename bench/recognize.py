@@ -3,56 +3,26 @@
 Data: MSR Action3D from the shared folder (``$NAOMI_SHARED_DATA`` or ``../shared/data``),
 the usual cross-subject split (train subjects 1 3 5 7 9, test 2 4 6 8 10). Measures:
 
-- ``fit``: ``MovementClassifier("dbmm").fit`` on the 284 training sequences (with their
+- ``fit``: the MSR classifier's ``fit`` on the 284 training sequences (with their
   augmented variants and the held-out calibration);
 - ``classify``: the median and 95th percentile of ``classify(window)`` per test window
   (DBMM: features of the whole window and of its sub-windows, both base classifiers,
   the mixture and the unknown test) — target under 5 ms;
 - ``add_class``: teaching one more movement from 3 demonstrations to that classifier,
-  and to the product's default library classifier (``app.library.train_classifier``'s
-  training: the 8 built-in movements × ``TRAIN_PER_MOVEMENT`` synthetic users, the
-  configured method and mirroring; the "punch" of :mod:`models.human` taught) — target
-  well under a second;
+  and to the shipped library's classifier (the "punch" of :mod:`models.human` taught)
+  — target well under a second;
+- ``adapt``: the shipped library adapting to one confirmed window of a child, with its
+  next answer for that child — target under 200 ms;
 - accuracy of DBMM, SVM and NB on the test subjects (closed set).
 
-Prints one line. Measured (2 shared cores, load average ≈ 5; before → after this
-round of changes): fit 23.7 s; classify 2.9 → 4.1 ms median (p95 10.9; the same CPU
-time per window as before, 4.0 ms vs 3.9 ms for a 5 s window of the library, measured
-single-threaded — the difference is the load); add_class on MSR (19 → 20 actions)
-1–1.6 → 2.2 s wall, 1.0 s CPU (``C`` = 0.1 there: softer margins, so most one-vs-rest
-SVMs must be retrained); on the default library 0.79 s wall, 0.5 s CPU (was 0.75 s).
-With the MSR feature views of :mod:`app.evaluate` (load average ≈ 1–3): fit 10.5 s;
-classify 2.9 ms median (p95 3.2); add_class 0.82 s on MSR, 0.39 s on the default
-library (which keeps every block for both members). With the Moving Pose NN as the
-third member on MSR (``app.evaluate.MSR_MOVING_POSE``; one BLAS thread, load ≈ 1, two
-runs): fit 7.9–8.3 s; classify 6.5–7.0 ms median (p95 8.5–9.0; 2.9 ms without the
-member) — over the 5 ms target on MSR; add_class 0.66–0.71 s on MSR, 0.40–0.43 s on
-the default library; accuracy on this 19-action split DBMM 92.7 %, SVM 84.9 %, NB
-78.8 %, Moving Pose NN 91.5 %. The default library (product default, member off):
-classify 4.2 ms median; with the member switched on: classify 88–92 ms median,
-add_class 0.49 s — why it stays off there.
+The verdicts are the product's: the shipped library as the daemon builds it
+(:class:`app.library.MovementLibrary`, default configuration, its classifier cache: the
+first run trains the base classifier, minutes); the MSR figures
+(``app.evaluate.MSR_SETTINGS``: the shipped settings without mirroring) are information.
+Prints one line; what it printed over time: ``docs/results-recognition.md``. Run it
+with one BLAS thread, as those measurements were::
 
-The verdicts are the product's: ``classify`` and ``add_class`` of the default library's
-classifier as :func:`app.library.new_classifier` makes it (the product default); the
-same library without the Moving Pose member is printed beside it, and the MSR figures
-(with the member when ``MSR_MOVING_POSE``) are information only. Measured (one BLAS
-thread, load ≈ 1, two runs): product default (member off) classify 4.08–4.42 ms
-median (p95 4.81), add_class 0.52–0.55 s — both met; with the member condensed to 32
-k-means centres per class (``mp_codebook=32``, single-precision distances): classify
-5.43–5.74 ms median (p95 5.73–7.24) — not under 5 ms, so not the default — add_class
-0.53–0.61 s; 64 centres in double precision 6.20 ms, add_class 1.04 s (before
-add_class stopped rescaling the unchanged classes' frames). MSR with the full member
-(information): classify 7.8–10.9 ms median (the machine's load varied), add_class
-0.84–1.47 s, accuracy DBMM 92.7 %, Moving Pose NN 91.5 %.
-
-After the window features' per-frame work was shared by the DBMM's steps
-(:mod:`models.features`; one BLAS thread, load ≈ 1.5): without the member classify
-2.42 ms median (p95 2.64), add_class 0.39 s; with 32 centres per class 3.27 ms (p95
-3.62), add_class 0.41 s — now under the target, so the product default turns the
-member on with 32 centres (``recognition.moving_pose`` / ``mp_codebook``), and the
-line prints the library without the member beside it.
-
-    .venv/bin/python bench/recognize.py
+    OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 .venv/bin/python bench/recognize.py
 """
 
 from __future__ import annotations
@@ -63,30 +33,22 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from app.config import AppConfig  # noqa: E402
-from app.evaluate import (  # noqa: E402
-    MSR_C,
-    MSR_DYNAMIC_WEIGHTS,
-    MSR_MOVING_POSE,
-    MSR_NB_VIEW,
-    MSR_SVM_VIEW,
-)
-from app.library import TRAIN_PER_MOVEMENT, new_classifier  # noqa: E402
+from app.evaluate import MSR_SETTINGS  # noqa: E402
+from app.recognition import classifier_from_settings  # noqa: E402
 from models.datasets import MSR_RATE_HZ, list_msr_action3d, read_msr_action3d  # noqa: E402
 from models.human import LIBRARY_MOVEMENTS, synthetic_dataset  # noqa: E402
-from models.recognize import MovementClassifier  # noqa: E402
+from models.recognition import MovementClassifier  # noqa: E402
 
 CLASSIFY_TARGET_MS = 5.0
-#: Codebook size of the condensed Moving Pose member measured beside a product default
-#: without the member.
-CODEBOOK = 32
 ADD_TARGET_S = 1.0
+ADAPT_TARGET_MS = 200.0
 
 
 def main() -> None:
@@ -112,16 +74,7 @@ def main() -> None:
             test_w.append(rec.frames)
             test_y.append(rec.label)
     t0 = time.perf_counter()
-    clf = MovementClassifier(
-        "dbmm",
-        random_state=0,
-        rate_hz=MSR_RATE_HZ,
-        C=MSR_C,
-        dynamic_weights=MSR_DYNAMIC_WEIGHTS,
-        svm_view=MSR_SVM_VIEW,
-        nb_view=MSR_NB_VIEW,
-        moving_pose=MSR_MOVING_POSE,
-    )
+    clf = classifier_from_settings(MSR_SETTINGS, 0, rate_hz=MSR_RATE_HZ)
     clf.fit(train_w, train_y, groups=train_g)
     fit_s = time.perf_counter() - t0
     lat = _classify_ms(clf, test_w)
@@ -138,14 +91,10 @@ def main() -> None:
     clf.add_class(held_out_action, new_demos)
     add_s = time.perf_counter() - t0
     lib = _library(None)
-    if lib.moving_pose:
-        other, other_name = _library({"moving_pose": False}), "without the member"
-    else:
-        other = _library({"moving_pose": True, "mp_codebook": CODEBOOK})
-        other_name = f"with the member condensed to {CODEBOOK} centres per class"
     med, p95 = statistics.median(lat), float(np.percentile(lat, 95))
     verdict = "met" if lib.classify_ms < CLASSIFY_TARGET_MS else "NOT met"
     add_verdict = "met" if lib.add_s < ADD_TARGET_S else "NOT met"
+    adapt_verdict = "met" if lib.adapt_ms < ADAPT_TARGET_MS else "NOT met"
     member = (
         f"Moving Pose member on, codebook {lib.codebook or 'off (every frame)'}"
         if lib.moving_pose
@@ -156,9 +105,9 @@ def main() -> None:
         f"windows, {lib.frames} member frames): classify {lib.classify_ms:.2f} ms/window "
         f"median (p95 {lib.p95_ms:.2f}; target < {CLASSIFY_TARGET_MS:.0f} ms: {verdict}), "
         f"add_class {lib.add_s:.2f} s from 3 demos (target < {ADD_TARGET_S:.0f} s: "
-        f"{add_verdict}), fit {lib.fit_s:.1f} s; {other_name}: classify "
-        f"{other.classify_ms:.2f} ms/window median (p95 {other.p95_ms:.2f}), add_class "
-        f"{other.add_s:.2f} s | "
+        f"{add_verdict}), adapt to a confirmed window {lib.adapt_ms:.0f} ms with the next "
+        f"answer (target < {ADAPT_TARGET_MS:.0f} ms: {adapt_verdict}), start-up "
+        f"{lib.fit_s:.1f} s | "
         f"MSR (information, not the verdict): fit {fit_s:.1f} s ({len(clf.training_size())} "
         f"actions, {sum(clf.training_size().values())} training windows), classify "
         f"{med:.2f} ms/window median (p95 {p95:.2f}), add_class {add_s:.2f} s from 3 demos "
@@ -178,41 +127,82 @@ class _LibraryTimes:
     classify_ms: float
     p95_ms: float
     add_s: float
+    adapt_ms: float
 
 
 def _library(override: dict[str, object] | None) -> _LibraryTimes:
-    """The default library's classifier (``app.library.new_classifier``, the product
-    default; ``override``: other parameters) fitted on the built-in movements'
-    synthetic users: the median and p95 classify time (ms) of 48 other synthetic
-    windows, and the seconds to teach "punch" (3 demonstrations; the median of 3 tries
-    on restored copies)."""
-    cfg = AppConfig()
-    windows, labels = synthetic_dataset(LIBRARY_MOVEMENTS, TRAIN_PER_MOVEMENT, rng=0)
-    lib = new_classifier(cfg)
-    if override:
-        lib = MovementClassifier(**{**lib.get_params(), **override})
-    t0 = time.perf_counter()
-    lib.fit(windows, labels)
-    fit_s = time.perf_counter() - t0
-    probe, _ = synthetic_dataset(LIBRARY_MOVEMENTS, 6, rng=7)
-    lat = _classify_ms(lib, probe)
-    demos, _ = synthetic_dataset(["punch"], 3, rng=5)
-    arrays = lib.to_arrays()
-    times = []
-    for _ in range(3):
-        c = MovementClassifier.from_arrays(arrays)
-        t0 = time.perf_counter()
-        c.add_class("punch", demos)
-        times.append(time.perf_counter() - t0)
+    """The shipped library's classifier, as the daemon builds it
+    (:class:`app.library.MovementLibrary` on the default configuration with a fresh
+    store; ``override``: other ``recognition`` settings; the base classifier comes from
+    the configured cache when it holds it, else it is trained and cached): the median and
+    p95 time (ms) of :meth:`MovementLibrary.classify` (resampling, classifier, decision)
+    on 48 synthetic 5 s windows like the real ones, the seconds to teach "punch" (3
+    demonstrations; median of 3 tries on restored copies), and the time to adapt to one
+    confirmed window including the next answer for that child (median of 8)."""
+    import tempfile
+
+    from app.config import config_from_dict
+    from app.library import TRAIN_LEAD_IN, MovementLibrary
+    from app.store import Store
+
+    overrides: dict[str, object] = {"recognition": override or {}}
+    with tempfile.TemporaryDirectory(prefix="naomi-bench-") as tmp:
+        cfg = config_from_dict({**overrides, "store": {"path": f"{tmp}/naomi.db"}})
+        if override:  # another classifier: its own cache, not the shipped one's
+            cfg = config_from_dict({**overrides, "store": {"path": f"{tmp}/naomi.db"},
+                                    "library": {"cache": f"{tmp}/cache"}})  # fmt: skip
+        with Store(cfg.resolve(cfg.store.path)) as store:
+            store.add_child("bench-child")
+            lib = MovementLibrary(cfg, store)
+            t0 = time.perf_counter()
+            lib.setup()
+            fit_s = time.perf_counter() - t0
+            clf = lib._classifier
+            # windows as the daemon records them (fsm.record_seconds), of the library's
+            # movements and of movements it must not take for its own
+            from models.human.sensor import KINECT_V1
+            from models.human.vocabulary import NOT_LIBRARY_MOVEMENTS
+
+            common: dict[str, Any] = {"duration_s": (cfg.fsm.record_seconds,) * 2,
+                                      "lead_in": TRAIN_LEAD_IN, "sensor": KINECT_V1}  # fmt: skip
+            probe, names = synthetic_dataset(LIBRARY_MOVEMENTS, 4, rng=7, **common)
+            other, other_names = synthetic_dataset(NOT_LIBRARY_MOVEMENTS[:16], 1, rng=8, **common)
+            probe, names = probe + other, names + other_names
+            times = [np.arange(len(w)) / 30.0 for w in probe]
+            for w, t in zip(probe[:5], times[:5], strict=True):
+                lib.classify(w, t)
+            lat = []
+            for w, t in zip(probe, times, strict=True):
+                t1 = time.perf_counter()
+                lib.classify(w, t)
+                lat.append((time.perf_counter() - t1) * 1e3)
+            lib.set_child("bench-child")
+            adapt = []
+            mine = [(w, t, n) for w, t, n in zip(probe, times, names, strict=True)
+                    if n in clf.movements_]  # fmt: skip
+            for w, t, name in mine[:8]:
+                t1 = time.perf_counter()
+                lib.adapt(name, w, t)
+                lib.classify(w, t)
+                adapt.append(time.perf_counter() - t1)
+            demos, _ = synthetic_dataset(["punch"], 3, rng=5)
+            arrays = clf.to_arrays()
+            add = []
+            for _ in range(3):
+                c = MovementClassifier.from_arrays(arrays)
+                t1 = time.perf_counter()
+                c.add_class("punch", demos)
+                add.append(time.perf_counter() - t1)
     return _LibraryTimes(
-        moving_pose=lib.moving_pose,
-        codebook=lib.mp_codebook,
-        size=sum(lib.training_size().values()),
-        frames=len(arrays["model_mp_train"]),
+        moving_pose=clf.moving_pose,
+        codebook=clf.mp_codebook,
+        size=sum(clf.training_size().values()),
+        frames=len(arrays.get("moving_pose.train", ())),
         fit_s=fit_s,
         classify_ms=statistics.median(lat),
         p95_ms=float(np.percentile(lat, 95)),
-        add_s=statistics.median(times),
+        add_s=statistics.median(add),
+        adapt_ms=1e3 * statistics.median(adapt),
     )
 
 
