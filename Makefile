@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-EXTRAS := sim,naoqi,asr,plot,camera,dev
+EXTRAS := sim,naoqi,asr,plot,camera,web,dev
 PYTEST_ARGS ?=
 
 .PHONY: run test test-slow lint demo bench system-deps clean
@@ -36,6 +36,17 @@ system-deps:
 	      || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgl1 libglib2.0-0 >/dev/null; \
 	  else \
 	    echo "libGL/glib missing and not root: the camera tests will say they are skipped"; \
+	  fi; \
+	fi
+
+# Debian's chromium for the web page's browser tests (Playwright drives it; it never
+# downloads a browser of its own); installed when missing and root.
+	@if ! command -v chromium >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing chromium (browser tests of the web page)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else \
+	    echo "chromium missing and not root: the browser tests will say they are skipped"; \
 	  fi; \
 	fi
 

@@ -119,6 +119,8 @@ EVENT_KINDS: Final[tuple[str, ...]] = (
     "heard",
     "robot_link",
     "demo_rejected",
+    "deleted",
+    "imported",
 )
 
 #: Largest accepted payload in bytes (``robot/motion`` has its own, larger limit).
@@ -390,6 +392,26 @@ class Status(Message):
     doing: str | None = None
 
 
+class RenameMovement(Message):
+    """``control/movement/rename`` (any client → daemon): rename a stored movement.
+    Names are normalised as spoken ones ("Big Wave" → ``big_wave``). The daemon
+    answers on ``events``: ``named {movement, previous}``, or ``error {reason,
+    movement}`` (unknown movement, name taken or invalid, the robot busy teaching)."""
+
+    t: Time = 0.0
+    old: str = Field(min_length=1, max_length=200)
+    new: str = Field(min_length=1, max_length=200)
+
+
+class DeleteMovement(Message):
+    """``control/movement/delete`` (any client → daemon): delete a stored movement and
+    its demonstrations. Answered on ``events``: ``deleted {movement}`` or ``error
+    {reason, movement}``."""
+
+    t: Time = 0.0
+    name: str = Field(min_length=1, max_length=200)
+
+
 class MovementInfo(Message):
     """Answer of ``movements/<name>``: metadata and the signature."""
 
@@ -424,6 +446,15 @@ SUFFIX_ERRORS: Final = "errors"
 SUFFIX_STATUS: Final = "status"
 SUFFIX_MOVEMENTS: Final = "movements"
 SUFFIX_ALIVE: Final = "alive"
+SUFFIX_MOVEMENT_RENAME: Final = "control/movement/rename"
+SUFFIX_MOVEMENT_DELETE: Final = "control/movement/delete"
+#: Queryable: the query's payload is an exchange file (ZIP), its parameters ``name``
+#: (store it under this name) and ``replace`` (``true``: replace a movement of that
+#: name); the answer is ``{"imported": name}`` or ``{"error": reason}``.
+SUFFIX_MOVEMENT_IMPORT: Final = "control/movement/import"
+#: Queryable ``movements/<name>/file``: the movement's exchange file (ZIP bytes,
+#: ``application/zip``), or an error reply ``{"error": reason}``.
+MOVEMENT_FILE: Final = "file"
 
 #: Every published key suffix and the model of its payload.
 PAYLOADS: Final[Mapping[str, type[Message]]] = {
@@ -440,6 +471,8 @@ PAYLOADS: Final[Mapping[str, type[Message]]] = {
     SUFFIX_FSM_STATE: StateChanged,
     SUFFIX_EVENTS: Event,
     SUFFIX_ERRORS: InputRejected,
+    SUFFIX_MOVEMENT_RENAME: RenameMovement,
+    SUFFIX_MOVEMENT_DELETE: DeleteMovement,
 }
 
 
@@ -515,6 +548,11 @@ def movements_key(prefix: str, robot_id: str) -> str:
 
 def movement_key(prefix: str, robot_id: str, name: str) -> str:
     return key(prefix, robot_id, f"{SUFFIX_MOVEMENTS}/{name}")
+
+
+def movement_file_key(prefix: str, robot_id: str, name: str) -> str:
+    """``movements/<name>/file``: the queryable answering a movement's exchange file."""
+    return key(prefix, robot_id, f"{SUFFIX_MOVEMENTS}/{name}/{MOVEMENT_FILE}")
 
 
 def alive_key(prefix: str, robot_id: str, component: str) -> str:

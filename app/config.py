@@ -24,6 +24,7 @@ from adapters.speech.console import ConsoleSettings
 from adapters.speech.espeak import EspeakSettings
 from adapters.speech.log import LogSettings
 from adapters.speech.sphinx import SphinxSettings
+from app.web.settings import WebSettings
 
 #: The default configuration file at the repository root.
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "config.yaml"
@@ -160,6 +161,7 @@ class AppConfig(_Strict):
     imitation: ImitationSettings = ImitationSettings()
     recognition: RecognitionSettings = RecognitionSettings()
     library: LibrarySettings = LibrarySettings()
+    web: WebSettings = WebSettings()
 
     #: Directory relative paths in this config are resolved against (not a YAML key).
     base_dir: Path = Field(default=Path("."), exclude=True)

@@ -48,6 +48,7 @@ from app.bus import Bus
 from app.config import AppConfig
 from app.cpu_latency import CpuLatencyRequest
 from app.library import MovementLibrary
+from app.library_control import LibraryControl
 from app.machine_outputs import BusEmitter, BusRobot, BusSpeech, CommandGate
 from app.store import Store
 from app.wiring import adapter_context, build_adapter
@@ -209,6 +210,8 @@ class Daemon:
         self.emitter: BusEmitter | None = None
         self.robot: BusRobot | None = None
         self.cpu_latency: CpuLatencyRequest | None = None
+        self.library_control: LibraryControl | None = None
+        self.web: Any = None  # app.web.server.WebServer when web.enabled
 
     # lifecycle ---------------------------------------------------------------
 
@@ -258,6 +261,11 @@ class Daemon:
             robot_ready=not cfg.fsm.require_robot,
         )
         self._subscribe()
+        machine = self.machine
+        self.library_control = LibraryControl(
+            self.bus, self.library, self.emitter.event, lambda: str(machine.state)
+        )
+        self.library_control.setup()
         self._fsm_thread = threading.Thread(target=self.machine.run, name="naomi-fsm", daemon=True)
         self._fsm_thread.start()
         self.doing = "starting the adapters"
@@ -271,6 +279,16 @@ class Daemon:
         self._check_links()
         self.started = True
         self.doing = "running"
+        if cfg.web.enabled:  # the therapist's page, a client of this daemon's bus
+            try:
+                from app.web.server import WebServer
+
+                web = WebServer(cfg)
+                web.start()
+                self.web = web
+            except (NaomiError, ImportError) as err:  # the robot works without its page
+                hint = " (pip install 'naomi[web]')" if isinstance(err, ImportError) else ""
+                log.error("the web page did not start: %s%s", err, hint)
         log.info(
             "naomi daemon up: robot_id=%s, adapters=%s, movements=%d",
             cfg.robot_id,
@@ -468,6 +486,8 @@ class Daemon:
             return
         self._closed = True
         self._closing.set()
+        if self.web is not None:
+            self.web.stop()
         if self.robot is not None and not self.gate.latched:
             try:
                 self.robot.safe_posture()
@@ -488,6 +508,8 @@ class Daemon:
                 adapter.close()
             except Exception:
                 log.exception("adapter %s did not close cleanly", name)
+        if self.library_control is not None:
+            self.library_control.close()
         self.bus.close()
         if self.setup_running:
             try:

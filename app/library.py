@@ -464,6 +464,45 @@ class MovementLibrary:
             provenance=stored.provenance,
         )
 
+    # management over the wire (app.library_control) ---------------------------------
+
+    def delete(self, name: str) -> bool:
+        """Delete the stored movement ``name`` (False if there is none); the classifier
+        forgets it after the updates queued before."""
+        with self._lock:
+            if not self.store.delete(name):
+                return False
+            self._names = self.store.names()
+            self._motions.pop(name, None)
+
+        def remove_class() -> None:
+            with self._clf_lock:
+                clf = self._classifier
+                if clf is not None and name in clf.classes_ and len(clf.classes_) > 1:
+                    clf.remove_class(name)
+
+        self._after(f"forgetting {name!r}", remove_class)
+        return True
+
+    def stored(self, name: str) -> None:
+        """``name`` was saved to the store by someone other than :meth:`learn` (an
+        imported file): know it from now on; a body-space movement with
+        demonstrations is added to the classifier (after the updates queued before)."""
+        stored = self.store.get(name)
+        if stored is None:
+            raise ValueError(f"no movement named {name!r} in the store")
+        with self._lock:
+            self._names = self.store.names()
+            self._motions.pop(name, None)
+        if stored.space != "body" or not stored.demos:
+            return
+        windows = []
+        for demo in stored.demos:
+            frames = np.asarray(demo, dtype=np.float64).reshape(len(demo), N_JOINTS, 3)
+            times = np.arange(len(frames)) / stored.rate_hz
+            windows.append(at_rate(frames, times, CLASSIFIER_RATE_HZ))
+        self._start_update(name, windows)
+
 
 # --------------------------------------------------------------------------- building
 
