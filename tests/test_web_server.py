@@ -41,7 +41,7 @@ from app.web.hub import scrub
 from app.web.link import Reply, Sink
 from app.web.poses import child_figure, robot_figure
 from app.web.security import Guard, load_or_create_token
-from app.web.server import WebApp, WebServer
+from app.web.server import NO_SESSIONS, WebApp, WebServer
 from fsm.commands import PHRASES, parse
 
 LOOPBACK = "http://127.0.0.1:8080"
@@ -382,10 +382,10 @@ def test_import_and_export_go_through_the_daemons_queryables(
 
 def test_without_a_daemon_that_keeps_sessions_the_page_says_so(client: TestClient) -> None:
     assert client.get("/api/children").json() == {
-        "available": False, "reason": "reports need a daemon that keeps sessions"}
+        "available": False, "reason": NO_SESSIONS}
     assert client.get("/api/sessions").json()["available"] is False
     r = client.get("/report/ana")
-    assert r.status_code == 503 and "keeps sessions" in r.text
+    assert r.status_code == 503 and "does not keep children and sessions" in r.text
 
 
 def test_children_sessions_and_reports_with_a_daemon_that_keeps_them(
@@ -444,7 +444,7 @@ def test_the_live_view_gets_state_words_and_both_figures(
             seen[msg["type"]] = msg
     live, pose = seen["live"], seen["pose"]
     assert live["title"] == "Asking: is it big wave?"
-    assert live["recognition"]["text"] == "Not sure: is it big wave? (61 % sure)"
+    assert live["recognition"]["text"] == "Not sure: is it big wave? (confidence 61 %)"
     assert {"yes", "no"} <= set(live["suggested"])
     assert "/var/lib" not in json.dumps(live) and "x.db" in live["log"][0]["text"]
     assert pose["child"]["right_hand"] == [0.4, 0.6]  # in a mirror: the right hand on the right

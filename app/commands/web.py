@@ -45,6 +45,6 @@ def run(args: argparse.Namespace) -> int:
     server = WebServer(cfg)
     for line in server.announce():
         print(line, flush=True)
-    server.run()
+    server.serve_until_signal()
     print("naomi web: stopped", flush=True)
     return 0

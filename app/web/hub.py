@@ -22,7 +22,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Final
 
 from app.web import words
 from app.web.poses import child_figure, robot_figure
@@ -35,6 +35,12 @@ LOG_LINES = 12
 QUIET_EVENTS = frozenset({"heard", "adapter"})
 
 Predicate = Callable[[dict[str, Any]], bool]
+
+
+#: What the page says while no daemon answers (the stop button cannot reach the robot).
+OFFLINE_HINT: Final = (
+    "This page cannot reach the robot, so its STOP button cannot stop it now. "
+    "Reconnecting by itself…")
 
 
 @dataclass(eq=False)
@@ -72,7 +78,7 @@ class Hub:
         self._log: deque[dict[str, Any]] = deque(maxlen=LOG_LINES)
         self.live: dict[str, Any] = {
             "type": "live", "online": False, "state": "offline", "title": "Robot offline",
-            "hint": "Looking for naomi on the network…", "estop": False, "said": None,
+            "hint": OFFLINE_HINT, "estop": False, "said": None,
             "heard": None, "recognition": None, "game": None, "child": None,
             "session": None, "movements": [], "suggested": [], "log": [], "robot": None,
             "camera": None, "since": None,
@@ -128,7 +134,7 @@ class Hub:
     def _apply_status(self, online: bool, status: dict[str, Any] | None) -> None:
         if not online or status is None:
             self._changed(online=False, state="offline", title="Robot offline",
-                          hint="naomi does not answer. Reconnecting by itself…",
+                          hint=OFFLINE_HINT,
                           suggested=[], robot=None, camera=None)
             return
         adapters = status.get("adapters") if isinstance(status.get("adapters"), dict) else {}

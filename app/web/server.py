@@ -86,7 +86,7 @@ MAX_FILE: Final = 16 * 1024 * 1024
 ANSWER_S: Final = 10.0
 QUERY_S: Final = 3.0
 REPORT_S: Final = 60.0
-NO_SESSIONS: Final = "reports need a daemon that keeps sessions"
+NO_SESSIONS: Final = "not available from this daemon (it does not keep children and sessions)"
 
 
 class WebApp:
@@ -484,8 +484,8 @@ class WebApp:
         child = _child_id(request.path_params["child"])
         replies = await self._query(f"{contract.SUFFIX_REPORT}/{child}", timeout=REPORT_S)
         if not replies:
-            return _message_page(503, "No report", f"The robot did not send a report: "
-                                 f"{NO_SESSIONS}.")
+            return _message_page(503, "No report", "This robot's daemon does not keep "
+                                 "children and sessions, so it has no progress report.")
         answer = _json_of(replies[0])
         if "error" in answer or not replies[0].ok:
             return _message_page(404, "No report", scrub(str(answer.get("error", "?"))))
@@ -670,7 +670,7 @@ class WebServer:
                              "unencrypted; use a trusted network or set web.tls_cert/tls_key")
         return lines
 
-    def start(self, timeout: float = 15.0) -> None:
+    def start(self, timeout: float = 15.0, *, announce: bool = True) -> None:
         self._thread = threading.Thread(target=self.run, name="naomi-web", daemon=True)
         self._thread.start()
         deadline = time.monotonic() + timeout
@@ -678,11 +678,26 @@ class WebServer:
             if not self._thread.is_alive() or time.monotonic() > deadline:
                 raise NaomiError(f"the web page could not start on {self.url}")
             time.sleep(0.02)
-        for line in self.announce():
+        for line in self.announce() if announce else ():
             log.info("%s", line)
 
     def run(self) -> None:
+        """Serve in the calling thread until :meth:`stop` (uvicorn's own signal
+        handling applies only in the main thread: use :meth:`serve_until_signal`)."""
         self.server.run(sockets=[self.sock])
+
+    def serve_until_signal(self) -> None:
+        """``naomi web``: serve on a thread until SIGTERM or SIGINT, then stop cleanly."""
+        import signal
+
+        stop = threading.Event()
+        for signum in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(signum, lambda *_: stop.set())
+        self.start(announce=False)
+        while not stop.wait(0.5):
+            if self._thread is None or not self._thread.is_alive():
+                raise NaomiError("the web server stopped on its own (see the log)")
+        self.stop()
 
     def stop(self) -> None:
         self.server.should_exit = True

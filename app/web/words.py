@@ -113,7 +113,7 @@ def _name(value: Any) -> str:
 def describe_recognition(kind: str, fields: Mapping[str, Any]) -> str | None:
     """The last recognition in words, from an ``events`` message (None: not one)."""
     conf = percent(fields.get("confidence"))
-    sure = f" ({conf} sure)" if conf else ""
+    sure = f" (confidence {conf})" if conf else ""
     if kind == "recognized":
         how = ", confirmed" if fields.get("confirmed") else ""
         return f"Recognised {_name(fields.get('movement'))}{sure}{how}"

@@ -6,7 +6,7 @@ const SECRET = document.querySelector('meta[name="naomi-secret"]').content;
 const $ = (id) => document.getElementById(id);
 
 // what tests and the benchmark read: pose updates drawn, e-stop clicks (epoch ms)
-const probe = { poses: 0, lives: 0, estops: [], live: null, online: false };
+const probe = { poses: 0, lives: 0, estops: [], live: null, online: null };
 window.__naomi = probe;
 
 let info = null;
@@ -133,6 +133,7 @@ function setupCommands() {
 function renderLive() {
   const L = live;
   probe.live = L;
+  if (probe.online !== L.online && !drawPending) { drawPending = true; requestAnimationFrame(draw); }
   probe.online = L.online;
   const conn = $("conn");
   conn.textContent = L.online ? "Connected" : "Robot offline — reconnecting…";
@@ -161,9 +162,9 @@ function renderLive() {
   const log = $("log");
   log.textContent = "";
   for (const line of L.log || []) {
-    log.append(el("li", { class: line.kind }, el("time", { text: clock(line.t) }), el("span", { text: line.text })));
+    log.append(el("li", { class: `kind-${line.kind}` }, el("time", { text: clock(line.t) }), el("span", { text: line.text })));
   }
-  if (!(L.log || []).length) log.append(el("li", {}, el("time", { text: "" }), el("span", { text: "Nothing yet." })));
+  if (!(L.log || []).length) log.append(el("li", { class: "empty", text: L.online ? "Nothing yet." : "Nothing while the robot is offline." }));
   // the session
   $("session-info").textContent = L.session != null ? `session ${L.session}` : "";
   if (L.child !== undefined) syncChildSelect();
@@ -197,16 +198,22 @@ function drawFigure(ctx, fig, x0, w, h, which) {
     ctx.setLineDash([]);
     ctx.fillStyle = "#5a6676"; ctx.font = "600 22px system-ui, 'DejaVu Sans', sans-serif";
     ctx.textAlign = "center";
-    ctx.fillText(which === "child" ? "Nobody in view" : "No robot pose", x0 + w / 2, h / 2);
+    const offline = live && !live.online;
+    ctx.fillText(offline ? "No data (offline)" : which === "child" ? "Nobody in view" : "No robot pose",
+      x0 + w / 2, h / 2);
     ctx.restore();
     return;
   }
   // a steady scale: from the body's height (head and feet), eased between frames
   const ys = ["head", "left_foot", "right_foot", "neck", "torso"].filter((k) => fig[k]).map((k) => fig[k][1]);
-  let span = which === "robot" ? ROBOT_SPAN : Math.max(0.5, Math.max(...ys) - Math.min(...ys)) * 1.12;
+  // room above the head for hands raised over it (a child's reach is ~0.35 of the
+  // body's height above the head, NAO's ~0.15 m), so the figure never leaves the frame
+  const body = which === "robot" ? ROBOT_SPAN : Math.max(0.5, Math.max(...ys) - Math.min(...ys));
+  const above = which === "robot" ? 0.15 : 0.35 * body;
+  const span = body + above + 0.04 * body;
   const target = (h - 2 * pad) / span;
   const s = scales[which] = scales[which] ? scales[which] * 0.9 + target * 0.1 : target;
-  const top = Math.max(...ys) + (which === "robot" ? 0.06 : 0.1);
+  const top = Math.max(...ys) + above;
   const X = (p) => x0 + w / 2 + p[0] * s;
   const Y = (p) => pad + (top - p[1]) * s;
   const colour = (a, b) => (a.startsWith("left") || b.startsWith("left_")) && !a.startsWith("right") ? "#d96f00"
@@ -238,8 +245,9 @@ function draw() {
   ctx.strokeStyle = "#d5dbe2"; ctx.lineWidth = 2;
   ctx.beginPath(); ctx.moveTo(c.width / 2, 16); ctx.lineTo(c.width / 2, c.height - 16); ctx.stroke();
   const w = c.width / 2;
-  drawFigure(ctx, pose && pose.child, 0, w, c.height, "child");
-  drawFigure(ctx, pose && pose.robot, w, w, c.height, "robot");
+  const shown = live && !live.online ? null : pose;  // offline: no stale figures
+  drawFigure(ctx, shown && shown.child, 0, w, c.height, "child");
+  drawFigure(ctx, shown && shown.robot, w, w, c.height, "robot");
   probe.poses += 1;
 }
 
@@ -257,7 +265,7 @@ function connect() {
     }
   };
   ws.onclose = () => {
-    if (live) { live = { ...live, online: false, title: "Page disconnected", hint: "Reconnecting to naomi…", state: "offline", suggested: [] }; renderLive(); }
+    if (live) { live = { ...live, online: false, title: "Page disconnected", hint: "The page lost its server: its STOP button cannot reach the robot now. Reconnecting…", state: "offline", suggested: [] }; renderLive(); }
     setTimeout(connect, 1000);
   };
 }
@@ -385,11 +393,13 @@ function syncChildSelect() {
   sel.dataset.shown = want;
   sel.textContent = "";
   if (!children.available) {
-    sel.append(el("option", { value: "", text: current || "—" }));
+    sel.append(el("option", { value: "", text: current || "not available" }));
     sel.disabled = true;
+    sel.title = children.reason || "this robot does not keep children and sessions";
     return;
   }
   sel.disabled = false;
+  sel.title = "";
   sel.append(el("option", { value: "", text: ids.length ? "— choose —" : "no children yet" }));
   for (const c of children.children) sel.append(el("option", { value: c.id, text: c.display_name || c.id }));
   if (current && !ids.includes(current)) sel.append(el("option", { value: current, text: current }));
@@ -408,7 +418,7 @@ function renderChildren() {
   if (!children.available) {
     missing.hidden = false;
     area.hidden = true;
-    missing.textContent = `No children yet: ${children.reason || "reports need a daemon that keeps sessions"}. The robot plays without them.`;
+    missing.textContent = `Children and sessions: ${children.reason || "not available from this daemon"}. The robot plays without them.`;
     return;
   }
   missing.hidden = true;

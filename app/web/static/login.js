@@ -13,5 +13,10 @@ document.getElementById("login").addEventListener("submit", (ev) => {
   login(document.getElementById("token").value.trim());
 });
 // a link printed by `naomi web` carries the token after '#': never sent to the server in a URL
-const m = location.hash.match(/token=([A-Za-z0-9_\-.~]+)/);
-if (m) { history.replaceState(null, "", location.pathname); login(m[1]); }
+// (also when the link is pasted into a tab that already shows this page: only the hash changes)
+function fromLink() {
+  const m = location.hash.match(/token=([A-Za-z0-9_\-.~]+)/);
+  if (m) { history.replaceState(null, "", location.pathname); login(m[1]); }
+}
+window.addEventListener("hashchange", fromLink);
+fromLink();
