@@ -5,17 +5,17 @@ Usage: python tests/make_web_screenshots.py [--out docs] [--extra]
 The same deployment as the browser tests (tests/test_web_browser.py): a daemon with the
 simulated robot and the default library, a synthetic child streamed from outside, the
 page's server in this process and headless Chromium. Three states: the robot copying
-the child (``web-live.png``), the robot asking "is it …?" (``web-asking.png``: small,
-slow or other-arm waves are tried until the real classifier is unsure; only if it
-never is, the scenario tests' unsure double stands in) and the library with its
-animated previews (``web-library.png``). ``--extra`` also writes ``web-offline.png``
-(no daemon to talk to) and ``web-stopped.png`` (after the stop button).
+the child (``web-live.png``), the robot asking "is it …?" (``web-asking.png``: a wave;
+the library does not answer "ask" by itself yet, so the scenario tests' double turns
+its sure answer into "ask"; the confidence shown is the classifier's own) and the
+library with its animated previews (``web-library.png``). ``--extra`` also writes
+``web-offline.png`` (no daemon to talk to) and ``web-stopped.png`` (after the stop
+button).
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
 import tempfile
 import time
@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 from app.config import load_config  # noqa: E402
 from tests.procs import write_config  # noqa: E402
 from tests.scenario_helpers import library_template, wait_until  # noqa: E402
-from tests.test_scenarios import WAIT, asking, deploy, settled  # noqa: E402
+from tests.test_scenarios import WAIT, asking, deploy, settled, wave_and_ask  # noqa: E402
 from tests.web_helpers import (  # noqa: E402
     browser,
     local_url,
@@ -39,11 +39,7 @@ from tests.web_helpers import (  # noqa: E402
 )
 
 SHOW = 30_000  # ms
-#: Waves a child might make that the classifier may be unsure of (small, slow, the
-#: other arm), tried in turn for the "is it …?" screenshot.
-UNSURE: list[dict[str, Any]] = [
-    {"amplitude": 0.45}, {"amplitude": 0.35, "speed": 0.6}, {"amplitude": 0.5,
-    "handedness": "left"}, {"amplitude": 0.3}, {"amplitude": 0.6, "speed": 0.45}]
+
 
 
 def title_is(page: Any, pattern: str) -> None:
@@ -104,22 +100,8 @@ def main() -> None:
             # asking "is it …?": a wave, the classifier unsure
             child.still()
             wait_until("imitate", lambda: settled(c, "imitate"), WAIT)
-            with contextlib.ExitStack() as unsure:
-                for i, variation in enumerate([*UNSURE, None]):
-                    if variation is None:  # the classifier was sure every time
-                        unsure.enter_context(asking(world))
-                        print("the classifier was sure of every wave: the screenshot "
-                              "uses the scenario tests' unsure double", flush=True)
-                    m = c.mark()
-                    child.perform("goodbye", 10.0, settle=False, style=i, **(variation or {}))
-                    time.sleep(child.wall(0.8))
-                    c.say("do you know this movement?")
-                    answer = c.wait_event({"recognized", "confirm", "unknown"}, WAIT, m)
-                    if answer["kind"] == "confirm":
-                        break
-                    c.say("cancel")
-                    c.wait_state("imitate", WAIT, m)
-                    wait_until("the wave over", lambda: not child.busy, WAIT)
+            with asking(world):
+                m = wave_and_ask(world)
                 c.wait_state("confirm", WAIT, m)
                 title_is(page, "^Asking")
                 wait_page(page, "document.getElementById('said').textContent.includes('?')")
