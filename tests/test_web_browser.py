@@ -30,6 +30,8 @@ import contextlib
 import io
 import json
 import re
+import threading
+import time
 from collections.abc import Iterator
 from contextlib import ExitStack
 from pathlib import Path
@@ -264,18 +266,51 @@ def test_the_library_renames_exports_deletes_and_imports(
 # --------------------------------------------------------------------------- children
 
 
-def test_without_children_on_the_daemon_the_page_says_so(page: Any) -> None:
-    page.click("[data-tab=children]")
-    page.wait_for_function(
-        "document.body.innerText.includes('not available from this daemon')", timeout=SHOW)
-    assert page.inner_text("#child-select") == "not available"
-    assert page.is_enabled("#estop")
+class FakeOldDaemon:
+    """A daemon that keeps no children or sessions (before branch ``therapist``), for
+    robot ``robot_id``: it answers ``status`` only."""
+
+    def __init__(self, session: zenoh.Session, robot_id: str) -> None:
+        status = {"state": "imitate", "robot_id": robot_id, "movements": ["goodbye"],
+                  "adapters": {}, "estop": False}
+        self._q = session.declare_queryable(
+            f"naomi/{robot_id}/status",
+            lambda q: q.reply(str(q.key_expr), json.dumps(status)))
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self._q.undeclare()
+
+
+def test_without_children_on_the_daemon_the_page_says_so(
+    browser: Any, world: Deployment
+) -> None:
+    cfg = world.inproc.cfg.model_copy(update={"robot_id": "older"})
+    old = FakeOldDaemon(world.client.session, "older")
+    try:
+        with web_server(web_config(cfg)) as server:
+            p = new_page(browser)
+            p.goto(local_url(server))
+            p.wait_for_function("window.__naomi.online === true", timeout=SHOW)
+            p.click("[data-tab=children]")
+            p.wait_for_function("document.body.innerText.includes("
+                                "'not available from this daemon')", timeout=SHOW)
+            assert p.inner_text("#child-select") == "not available"
+            assert p.is_enabled("#estop")
+            report = p.context.new_page()
+            response = report.goto(local_url(server, "/report/ana"))
+            assert response is not None and response.status == 503
+            assert "does not keep children and sessions" in report.inner_text("body")
+            p.context.close()
+    finally:
+        old.close()
 
 
 class FakeTherapistSide:
     """The agreed children/sessions/report keys answered as a daemon that keeps
     sessions would, for robot ``robot_id`` (no daemon of that id runs): queryables on a
-    plain Zenoh session, and the ``control/child`` publications it receives."""
+    plain Zenoh session; the ``control/child`` publications it receives are kept and
+    answered with the ``child`` event of a new session."""
 
     def __init__(self, session: zenoh.Session, robot_id: str) -> None:
         base = f"naomi/{robot_id}"
@@ -300,9 +335,19 @@ class FakeTherapistSide:
 
         self._res: list[Any] = [
             session.declare_queryable(f"{base}/{k}", answer) for k in answers]
-        self._res.append(session.declare_subscriber(
-            f"{base}/control/child", lambda s: self.chosen.append(json.loads(
-                s.payload.to_bytes()))))
+        events = session.declare_publisher(f"{base}/events")
+
+        def new_session(chosen: dict[str, Any]) -> None:
+            events.put(json.dumps({"t": time.time(), "kind": "child",
+                                   "child": chosen["child"], "session": 8}))
+
+        def on_choice(sample: zenoh.Sample) -> None:  # answered off the callback
+            chosen = json.loads(sample.payload.to_bytes())
+            self.chosen.append(chosen)
+            threading.Thread(target=new_session, args=(chosen,), daemon=True).start()
+
+        self._res.append(session.declare_subscriber(f"{base}/control/child", on_choice))
+        self._res.append(events)
 
     def close(self) -> None:
         for r in self._res:
@@ -326,6 +371,9 @@ def test_children_sessions_and_report_from_a_daemon_that_keeps_them(
             p.locator("#children tr[data-child=ana] >> text=Choose").click()
             wait_until("control/child", lambda: bool(fake.chosen), 10)
             assert fake.chosen[0]["child"] == "ana"
+            p.wait_for_function(  # the page shows the daemon's answer: the new session
+                "document.getElementById('toast').textContent.includes('Session 8 for ana')",
+                timeout=SHOW)
             p.locator("#sessions >> text=Details").click()
             p.locator("#session-detail", has_text="left arm rom deg").wait_for(timeout=SHOW)
             report = p.context.new_page()
@@ -334,6 +382,51 @@ def test_children_sessions_and_report_from_a_daemon_that_keeps_them(
             p.context.close()
     finally:
         fake.close()
+
+
+def daemon_keeps_children(world: Deployment) -> bool:
+    base = "naomi/nao"
+    replies = list(world.client.session.get(f"{base}/children", timeout=3.0))
+    return any(r.ok is not None for r in replies)
+
+
+def test_children_and_sessions_with_the_real_daemon(page: Any, world: Deployment) -> None:
+    """With a daemon that keeps children (branch ``therapist``): add a child on the page,
+    choose it, see its running session and its details, open its report."""
+    if not daemon_keeps_children(world):
+        pytest.skip("this daemon does not answer `children` (it keeps no sessions); "
+                    "the fake of the agreed keys is tested above")
+    c = world.client
+    page.click("[data-tab=children]")
+    form = page.locator("#add-child")
+    form.locator("[name=id]").fill("ana")
+    form.locator("[name=display_name]").fill("Ana")
+    form.locator("[name=birth_year]").fill("2018")
+    form.locator("[name=dominant_arm]").select_option("left")
+    form.locator("button[type=submit]").click()
+    row = page.locator("#children tr[data-child=ana]")
+    row.wait_for(timeout=SHOW)
+    row.locator("text=Choose").click()
+    wait_until("the daemon's session for ana",
+               lambda: (c.status() or {}).get("child") == "ana", WAIT)
+    page.wait_for_function("document.getElementById('child-select').value === 'ana'",
+                           timeout=SHOW)
+    assert re.fullmatch(r"session \d+", page.inner_text("#session-info"))
+    row.locator("text=Sessions").click()
+    running = page.locator("#sessions tr", has_text="running")
+    running.wait_for(timeout=SHOW)
+    assert "ana" in running.inner_text()
+    running.locator("text=Details").click()
+    page.locator("#session-detail h3", has_text="Session").wait_for(timeout=SHOW)
+    report = page.context.new_page()
+    response = report.goto(local_url_of(page, "/report/ana"), timeout=90_000)
+    assert response is not None and response.status == 200, response and response.status
+    assert "Ana" in report.inner_text("body") or "ana" in report.inner_text("body")
+
+
+def local_url_of(page: Any, path: str) -> str:
+    origin = page.evaluate("location.origin")
+    return f"{origin}{path}"
 
 
 # --------------------------------------------------------------------------- robustness

@@ -408,10 +408,45 @@ def test_children_sessions_and_reports_with_a_daemon_that_keeps_them(
     assert r.headers["content-security-policy"].startswith("sandbox")  # its scripts never run
     assert client.get("/report/..%2Fetc").status_code in (400, 404)
     assert client.get("/api/sessions?child=a/b").status_code == 400
-    assert post(client, "/api/children/select", {"child": "ana"}).status_code == 200
-    assert post(client, "/api/children/select", {"child": "a b/c"}).status_code == 400
-    [chosen] = published(link, "control/child")
-    assert chosen.model_dump(exclude={"t"}) == {"child": "ana"}
+    known = {"ana", "joão-2"}
+
+    def choose(msg: Any) -> list[dict[str, Any]]:  # as the daemon answers control/child
+        if msg.child in known:
+            return [{"kind": "child", "child": msg.child, "session": 8}]
+        return [{"kind": "error", "reason": f"no child profile {msg.child!r}"}]
+
+    link.on_publish["control/child"] = choose
+    r = post(client, "/api/children/select", {"child": "ana"})
+    assert r.status_code == 200 and r.json() == {"child": "ana", "session": 8}
+    assert post(client, "/api/children/select", {"child": "joão-2"}).status_code == 200
+    r = post(client, "/api/children/select", {"child": "bea"})
+    assert r.status_code == 409 and "no child profile 'bea'" in r.json()["error"]
+    for bad in ("a b/c", "Ana", "-ana", "x" * 33, ""):
+        r = post(client, "/api/children/select", {"child": bad})
+        assert r.status_code == 400 and r.json()["error"].startswith("child"), (bad, r.text)
+    assert [m.model_dump(exclude={"t"}) for m in published(link, "control/child")] == [
+        {"child": "ana"}, {"child": "joão-2"}, {"child": "bea"}]
+
+
+def test_adding_a_child_waits_for_the_daemon(client: TestClient, link: FakeLink) -> None:
+    def add(msg: Any) -> list[dict[str, Any]]:
+        if msg.id == "ana":
+            return [{"kind": "error", "reason": "a child profile 'ana' exists already"}]
+        return [{"kind": "child_added", "child": msg.id}]
+
+    link.on_publish["control/child/add"] = add
+    body = {"id": "bea", "display_name": "Bea", "birth_year": 2017, "dominant_arm": "left"}
+    r = post(client, "/api/children/add", body)
+    assert r.status_code == 200 and r.json() == {"added": "bea"}
+    [added] = published(link, "control/child/add")
+    assert added.model_dump(exclude={"t"}) == {**body, "notes": None}
+    r = post(client, "/api/children/add", {"id": "ana"})
+    assert r.status_code == 409 and "exists already" in r.json()["error"]
+    for bad in ({"id": "Bea"}, {"id": "bea", "birth_year": 1800},
+                {"id": "bea", "dominant_arm": "both"}, {"id": "bea", "display_name": "x" * 65},
+                {"id": "bea", "colour": "red"}):
+        assert post(client, "/api/children/add", bad).status_code == 400, bad
+    assert len(published(link, "control/child/add")) == 2  # the bad ones were never sent
 
 
 # --------------------------------------------------------------------------- the live view

@@ -10,10 +10,13 @@ fields are ignored, so a newer daemon does not break an older page.
 
 from __future__ import annotations
 
-from typing import Any, Final, Literal
+import unicodedata
+from collections.abc import Callable
+from typing import Annotated, Any, Final, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
+from adapters import messages
 from adapters.messages import Message, Time
 
 SUFFIX_CHILDREN: Final = "children"
@@ -22,23 +25,51 @@ SUFFIX_REPORT: Final = "report"
 SUFFIX_SET_CHILD: Final = "control/child"
 SUFFIX_ADD_CHILD: Final = "control/child/add"
 
-#: A child's id as the page accepts it (the daemon has the last word).
-CHILD_ID = r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$"
+#: Longest child id (characters), as agreed.
+MAX_CHILD_ID: Final = 32
+
+
+def _agreed_child_id(value: object) -> str:
+    """The agreed rule for a child's id: 1 to 32 characters, each a lower-case letter
+    of any alphabet, a digit, ``_`` or ``-``, the first a letter or a digit, in Unicode
+    NFC (``ana``, ``joão-2``, ``p07``). Raises ValueError saying why not."""
+    if not isinstance(value, str):
+        raise ValueError(f"child id must be a string, got {type(value).__name__}")
+    if not value:
+        raise ValueError("child id is empty")
+    if len(value) > MAX_CHILD_ID:
+        raise ValueError(f"child id is {len(value)} characters long; at most {MAX_CHILD_ID}")
+    for ch in value:
+        if not (ch in "_-" or ch.isdigit() or (ch.isalpha() and ch == ch.lower())):
+            raise ValueError(f"child id {value!r} contains {ch!r}: an id is lower-case "
+                             "letters, digits, '_' and '-' (e.g. ana or p07)")
+    if value[0] in "_-":
+        raise ValueError(f"child id {value!r} must start with a letter or a digit")
+    if unicodedata.normalize("NFC", value) != value:
+        raise ValueError(f"child id {value!r} is not in Unicode normal form NFC")
+    return value
+
+
+#: ``child_id(value) -> value`` or ValueError: the daemon's own rule
+#: (``adapters.messages.validate_child_id``) where the contract module has it, else the
+#: agreed rule above.
+child_id: Callable[[object], str] = getattr(messages, "validate_child_id", _agreed_child_id)
+ChildId = Annotated[str, AfterValidator(child_id)]
 
 
 class SetChild(Message):
     """``control/child``: the child of the session that starts now."""
 
     t: Time
-    child: str = Field(pattern=CHILD_ID)
+    child: ChildId
 
 
 class AddChild(Message):
     """``control/child/add``: create a child's profile."""
 
     t: Time
-    id: str = Field(pattern=CHILD_ID)
-    display_name: str | None = Field(default=None, max_length=100)
+    id: ChildId
+    display_name: str | None = Field(default=None, max_length=64)
     birth_year: int | None = Field(default=None, ge=1900, le=2100)
     dominant_arm: Literal["left", "right"] | None = None
     notes: str | None = Field(default=None, max_length=2000)

@@ -411,12 +411,19 @@ class WebApp:
     async def select_child(self, request: Request) -> Response:
         data = await _json(request)
         try:
-            msg = contract.SetChild(t=time.time(), child=str(data.get("child", "")))
-        except ValidationError:
-            raise HTTPException(400, "child: expected a child's id (letters, digits, "
-                                "'_', '-', '.')") from None
-        await self._publish(contract.SUFFIX_SET_CHILD, msg)
-        return JSONResponse({"ok": True, "child": msg.child})
+            msg = contract.SetChild(t=time.time(), child=_child_id(str(data.get("child", ""))))
+        except ValidationError as err:
+            raise HTTPException(400, _describe(err)) from None
+
+        def answer(e: dict[str, Any]) -> bool:  # the new session, or why not
+            return ((e.get("kind") == "child" and e.get("child") == msg.child)
+                    or (e.get("kind") == "error" and msg.child in str(e.get("reason", ""))))
+
+        result = await self._answer(answer, lambda: self._publish(
+            contract.SUFFIX_SET_CHILD, msg))
+        if result.get("kind") == "error":
+            raise HTTPException(409, scrub(str(result.get("reason", ""))))
+        return JSONResponse({"child": msg.child, "session": result.get("session")})
 
     async def add_child(self, request: Request) -> Response:
         data = await _json(request)
@@ -426,17 +433,20 @@ class WebApp:
         except (ValidationError, TypeError) as err:
             raise HTTPException(400, _describe(err)) from None
 
-        def refused(e: dict[str, Any]) -> bool:
-            return e.get("kind") == "error" and msg.id in str(e.get("reason", ""))
+        def answer(e: dict[str, Any]) -> bool:  # added, or why not
+            return ((e.get("kind") == "child_added" and e.get("child") == msg.id)
+                    or (e.get("kind") == "error" and msg.id in str(e.get("reason", ""))))
 
-        fut = self._hub().wait_event(refused)
+        fut = self._hub().wait_event(answer)
         try:
             await self._publish(contract.SUFFIX_ADD_CHILD, msg)
             deadline = time.monotonic() + ANSWER_S
             while time.monotonic() < deadline:
                 with contextlib.suppress(TimeoutError):
-                    refusal = await asyncio.wait_for(asyncio.shield(fut), 0.5)
-                    raise HTTPException(409, scrub(str(refusal.get("reason"))))
+                    result = await asyncio.wait_for(asyncio.shield(fut), 0.5)
+                    if result.get("kind") == "child_added":
+                        return JSONResponse({"added": msg.id})
+                    raise HTTPException(409, scrub(str(result.get("reason"))))
                 replies = await self._query(contract.SUFFIX_CHILDREN, timeout=1.0)
                 if not replies:
                     raise HTTPException(503, NO_SESSIONS)
@@ -554,11 +564,10 @@ def _name(value: Any, what: str) -> str:
 
 
 def _child_id(value: str) -> str:
-    import re
-
-    if not re.match(contract.CHILD_ID, value):
-        raise HTTPException(400, "child: expected a child's id (letters, digits, '_', '-', '.')")
-    return value
+    try:
+        return contract.child_id(value)
+    except ValueError as err:
+        raise HTTPException(400, f"child: {err}") from None
 
 
 def _json_of(reply: Reply) -> dict[str, Any]:

@@ -150,6 +150,7 @@ def describe_event(kind: str, fields: Mapping[str, Any]) -> str | None:
         "robot_link": ("The robot is connected" if fields.get("up")
                        else "The robot is not connected"),
         "child": f"Session for {fields.get('child') or 'no child'}",
+        "child_added": f"Added the child {fields.get('child', '?')}",
         "game_started": "Copy me: the game started",
         "game_score": (f"Copy me: {movement} — {percent(fields.get('score'))}"
                        f"{' · ' + str(fields['words']) if fields.get('words') else ''}"),

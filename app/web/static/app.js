@@ -384,12 +384,12 @@ async function loadChildren() {
   renderChildren();
 }
 
-function syncChildSelect() {
+function syncChildSelect(force) {
   const sel = $("child-select");
   const current = live ? live.child : null;
   const ids = (children.children || []).map((c) => c.id);
   const want = JSON.stringify([current, ids, children.available]);
-  if (sel.dataset.shown === want) return;
+  if (sel.dataset.shown === want && !force) return;
   sel.dataset.shown = want;
   sel.textContent = "";
   if (!children.available) {
@@ -408,8 +408,11 @@ function syncChildSelect() {
 
 async function chooseChild(id) {
   if (!id) return;
-  try { await post("/api/children/select", { child: id }); toast(`Session for ${id} started`); }
-  catch (e) { toast(e.message, true); }
+  try {
+    const r = await post("/api/children/select", { child: id });
+    toast(r.session != null ? `Session ${r.session} for ${id} started` : `Session for ${id} started`);
+    loadChildren();
+  } catch (e) { toast(e.message, true); syncChildSelect(true); }
 }
 
 function renderChildren() {
@@ -456,18 +459,75 @@ async function loadSessions(child) {
   }
 }
 
+// a session's measures in words and tables (the daemon's nested JSON, whatever it holds)
+const LABELS = { rom: "range of motion", bone_cv: "bone length variation", copy_me_scores: "copy me scores" };
+const words = (k) => LABELS[k] || String(k).replace(/_/g, " ");
+const UNIT = /deg|seconds|share|score/;
+function number(key, v) {
+  const k = String(key);
+  const r = Math.abs(v) >= 100 ? Math.round(v) : Math.round(v * 10) / 10;
+  if (k === "deg" || k.endsWith("_deg")) return `${r}°`;
+  if (k.includes("seconds") || k === "seconds") return `${r} s`;
+  if (k.includes("share") || k.includes("score")) return v <= 1 ? `${Math.round(v * 100)} %` : String(r);
+  return String(r);
+}
+function shown(key, v) {
+  if (v === null || v === undefined) return "—";
+  if (typeof v === "number") return number(key, v);
+  if (typeof v === "boolean") return v ? "yes" : "no";
+  if (typeof v !== "object") return words(v);
+  if (Array.isArray(v) && !v.length) return "—";
+  if (!Array.isArray(v) && !Object.keys(v).length) return "—";
+  // {deg, seconds, reliability}: "106° (18 s, good)"
+  if (!Array.isArray(v) && typeof v.deg === "number") {
+    const more = [v.seconds != null ? number("seconds", v.seconds) : null, v.reliability ? words(v.reliability) : null].filter(Boolean);
+    return `${number("deg", v.deg)}${more.length ? ` (${more.join(", ")})` : ""}`;
+  }
+  return null;  // a structure: see measureNode
+}
+function measureNode(key, v) {
+  const text = shown(key, v);
+  if (text !== null) return document.createTextNode(text);
+  if (Array.isArray(v)) {
+    if (v.every((x) => typeof x !== "object" || x === null)) return document.createTextNode(v.map((x) => shown(key, x)).join(", "));
+    const cols = [...new Set(v.flatMap((x) => Object.keys(x || {})))];
+    return el("table", { class: "table small" },
+      el("thead", {}, el("tr", {}, ...cols.map((c) => el("th", { text: words(c) })))),
+      el("tbody", {}, ...v.map((x) => el("tr", {}, ...cols.map((c) => el("td", {}, measureNode(c, (x || {})[c])))))));
+  }
+  const entries = Object.entries(v);
+  // {left: {...}, right: {...}}: one column per arm
+  if (entries.length && entries.every(([k]) => k === "left" || k === "right") && entries.every(([, x]) => x && typeof x === "object")) {
+    const arms = entries.map(([k]) => k);
+    const rows = [...new Set(entries.flatMap(([, x]) => Object.keys(x)))];
+    return el("table", { class: "table small" },
+      el("thead", {}, el("tr", {}, el("th", { text: "" }), ...arms.map((a) => el("th", { text: `${a} arm` })))),
+      el("tbody", {}, ...rows.map((r) => el("tr", {}, el("th", { text: words(r) }),
+        ...arms.map((a) => el("td", {}, measureNode(r, v[a][r])))))));
+  }
+  const dl = el("dl");
+  // asymmetry (left minus right, per measure) is in degrees like the measures
+  // a plain number takes its unit from its own key, else from its parent's ("seconds
+  // moving by arm" → left: 28.7 s); asymmetry (left minus right) is in degrees
+  const unit = (k, x) => typeof x !== "number" || UNIT.test(k) ? k : key === "asymmetry" ? "deg" : key;
+  for (const [k, x] of entries) dl.append(el("dt", { text: words(k) }), el("dd", {}, measureNode(unit(k, x), x)));
+  return dl;
+}
+
 async function showSession(id) {
   const box = $("session-detail");
   box.hidden = false;
   box.textContent = "…";
   try {
     const d = await get(`/api/sessions/${id}`);
-    const dl = el("dl");
-    const add = (k, v) => dl.append(el("dt", { text: k.replace(/_/g, " ") }), el("dd", { text: typeof v === "object" ? JSON.stringify(v) : String(v) }));
-    for (const [k, v] of Object.entries(d.measures || {})) add(k, v);
-    if ((d.game_scores || []).length) add("game scores", d.game_scores);
+    const measures = { ...(d.measures || {}) };
+    const note = typeof measures.note === "string" ? measures.note : null;
+    delete measures.note;
+    if ((d.game_scores || []).length) measures.copy_me_scores = d.game_scores;
     box.textContent = "";
-    box.append(el("h3", { text: `Session ${id}` }), dl);
+    box.append(el("h3", { text: `Session ${id}` }));
+    if (note) box.append(el("p", { class: "note", text: note }));
+    box.append(measureNode("measures", measures));
   } catch (e) { box.textContent = e.message; }
 }
 
