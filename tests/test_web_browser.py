@@ -453,13 +453,22 @@ def test_a_daemon_that_is_away_shows_offline_and_the_page_reconnects(
         d1.stop()
         p.wait_for_function("window.__naomi.online === false", timeout=SHOW)
         print(f"offline shown {now() - t0:.2f} s after the daemon was stopped")
-        d2 = Proc(["run", "--config", str(config)])
+        # the daemon comes back, serving a page of its own too (web.enabled)
+        own_port = free_port()
+        d2 = Proc(["run", "--config", str(config), "--set", "web.enabled=true",
+                   "--set", f"web.port={own_port}", "--set", "web.previews=false"])
         stack.callback(d2.stop)
         d2.wait_for(lambda line: "daemon ready" in line, 90)
         t1 = now()
         p.wait_for_function("window.__naomi.online === true", timeout=SHOW)
         print(f"online again {now() - t1:.2f} s after the daemon was ready")
         assert p.inner_text("#conn") == "Connected"
+        own = p.context.new_page()
+        own.goto(f"http://127.0.0.1:{own_port}/")
+        own.wait_for_function("window.__naomi.online === true", timeout=SHOW)
+        assert own.inner_text("#state-title") == p.inner_text("#state-title")
+        assert d2.stop() == 0, d2.output()[-3000:]
+        assert "Traceback" not in d2.output(), d2.output()[-3000:]
 
 
 def test_off_loopback_the_token_is_required(browser: Any, tmp_path: Path) -> None:
