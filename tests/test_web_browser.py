@@ -15,11 +15,13 @@ client on the wire (:class:`tests.scenario_helpers.WireClient`) checks:
   — and Resume lets it move again;
 * a rename in the library shows in ``naomi movements list``; export, delete (with its
   confirmation) and import of the file work from the page;
-* children and sessions: "no children yet" without a daemon that keeps them; with a
-  small fake responder of the agreed keys, the list, the choice of the child
-  (``control/child``), the sessions and the report;
+* children and sessions: "not available from this daemon" with a daemon that keeps
+  none (a fake older daemon: ``status`` only); with a small fake responder of the
+  agreed keys, the list, the choice of the child (``control/child``), the sessions
+  and the report; with the real daemon once it keeps children (branch ``therapist``;
+  skipped before), adding a child, choosing it, its running session and its report;
 * a daemon that is not running, stops and starts again: "robot offline", then
-  connected again by itself;
+  connected again by itself; the daemon's own page (``web.enabled``) shows the same;
 * bound to a non-loopback address (``naomi web --host 0.0.0.0``), the page, its API and
   its websocket refuse a browser without the token, and work once it logged in.
 """
