@@ -421,11 +421,17 @@ def test_children_sessions_and_reports_with_a_daemon_that_keeps_them(
     assert post(client, "/api/children/select", {"child": "joão-2"}).status_code == 200
     r = post(client, "/api/children/select", {"child": "bea"})
     assert r.status_code == 409 and "no child profile 'bea'" in r.json()["error"]
+    link.on_publish["control/child"] = lambda msg: [  # someone else's error, then the answer
+        {"kind": "error", "reason": "a movement named 'ana_wave' exists already"},
+        {"kind": "child", "child": msg.child, "session": 9}]
+    r = post(client, "/api/children/select", {"child": "ana"})
+    assert r.status_code == 200 and r.json()["session"] == 9
+    link.on_publish["control/child"] = choose
     for bad in ("a b/c", "Ana", "-ana", "x" * 33, ""):
         r = post(client, "/api/children/select", {"child": bad})
         assert r.status_code == 400 and r.json()["error"].startswith("child"), (bad, r.text)
     assert [m.model_dump(exclude={"t"}) for m in published(link, "control/child")] == [
-        {"child": "ana"}, {"child": "joão-2"}, {"child": "bea"}]
+        {"child": "ana"}, {"child": "joão-2"}, {"child": "bea"}, {"child": "ana"}]
 
 
 def test_adding_a_child_waits_for_the_daemon(client: TestClient, link: FakeLink) -> None:

@@ -417,7 +417,7 @@ class WebApp:
 
         def answer(e: dict[str, Any]) -> bool:  # the new session, or why not
             return ((e.get("kind") == "child" and e.get("child") == msg.child)
-                    or (e.get("kind") == "error" and msg.child in str(e.get("reason", ""))))
+                    or (e.get("kind") == "error" and _mentions(e.get("reason"), msg.child)))
 
         result = await self._answer(answer, lambda: self._publish(
             contract.SUFFIX_SET_CHILD, msg))
@@ -435,7 +435,7 @@ class WebApp:
 
         def answer(e: dict[str, Any]) -> bool:  # added, or why not
             return ((e.get("kind") == "child_added" and e.get("child") == msg.id)
-                    or (e.get("kind") == "error" and msg.id in str(e.get("reason", ""))))
+                    or (e.get("kind") == "error" and _mentions(e.get("reason"), msg.id)))
 
         fut = self._hub().wait_event(answer)
         try:
@@ -568,6 +568,14 @@ def _child_id(value: str) -> str:
         return contract.child_id(value)
     except ValueError as err:
         raise HTTPException(400, f"child: {err}") from None
+
+
+def _mentions(reason: Any, ident: str) -> bool:
+    """Whether an error's reason names ``ident`` as a whole word (``'a'`` is not
+    mentioned by "the robot is busy")."""
+    import re
+
+    return re.search(rf"(?<![\w-]){re.escape(ident)}(?![\w-])", str(reason or "")) is not None
 
 
 def _json_of(reply: Reply) -> dict[str, Any]:
