@@ -421,9 +421,11 @@ def test_children_sessions_and_reports_with_a_daemon_that_keeps_them(
     assert post(client, "/api/children/select", {"child": "joão-2"}).status_code == 200
     r = post(client, "/api/children/select", {"child": "bea"})
     assert r.status_code == 409 and "no child profile 'bea'" in r.json()["error"]
-    link.on_publish["control/child"] = lambda msg: [  # someone else's error, then the answer
-        {"kind": "error", "reason": "a movement named 'ana_wave' exists already"},
-        {"kind": "child", "child": msg.child, "session": 9}]
+    def busy_then_choose(msg: Any) -> list[dict[str, Any]]:  # someone else's error first
+        return [{"kind": "error", "reason": "a movement named 'ana_wave' exists already"},
+                {"kind": "child", "child": msg.child, "session": 9}]
+
+    link.on_publish["control/child"] = busy_then_choose
     r = post(client, "/api/children/select", {"child": "ana"})
     assert r.status_code == 200 and r.json()["session"] == 9
     link.on_publish["control/child"] = choose
