@@ -38,6 +38,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "children",
     "sessions",
     "report",
+    "web",
 )
 
 

@@ -31,6 +31,7 @@ from adapters.speech.console import ConsoleSettings
 from adapters.speech.espeak import EspeakSettings
 from adapters.speech.log import LogSettings
 from adapters.speech.sphinx import SphinxSettings
+from app.web.settings import WebSettings
 
 #: The default configuration file at the repository root.
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "config.yaml"
@@ -260,6 +261,7 @@ class AppConfig(_Strict):
     library: LibrarySettings = LibrarySettings()
     sessions: SessionSettings = SessionSettings()
     game: GameSettings = GameSettings()
+    web: WebSettings = WebSettings()
 
     #: Directory relative paths in this config are resolved against (not a YAML key).
     base_dir: Path = Field(default=Path("."), exclude=True)
