@@ -182,10 +182,12 @@ PHRASES: Final[Mapping[str, Mapping[str, tuple[str, ...]]]] = {
             "let's play",
         ),
         "stop_game": (
+            "end the game",
+            "end of the game",
+            "the game is over",
+            "no more games",
             "stop the game",
             "game over",
-            "end the game",
-            "stop playing",
         ),
     },
     "pt": {
