@@ -16,14 +16,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[$(EXTRAS)]'
 	@touch $@
 
-# espeak-ng and sox make real audio for the speech tests; installed when missing and root.
+# espeak-ng makes real audio for the speech tests; installed when missing and root.
 system-deps:
-	@if ! command -v espeak-ng >/dev/null 2>&1 || ! command -v sox >/dev/null 2>&1; then \
+	@if ! command -v espeak-ng >/dev/null 2>&1; then \
 	  if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "installing espeak-ng and sox (speech tests)"; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq espeak-ng sox >/dev/null; \
+	    echo "installing espeak-ng (speech tests)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq espeak-ng >/dev/null; \
 	  else \
-	    echo "espeak-ng/sox missing and not root: the audio tests will say they are skipped"; \
+	    echo "espeak-ng missing and not root: the audio tests will say they are skipped"; \
 	  fi; \
 	fi
 

@@ -1,84 +1,145 @@
-"""Benchmark: spoken commands through the pocketsphinx recogniser, on synthetic audio.
+"""Benchmark: spoken commands and children's chatter through the pocketsphinx recogniser.
 
-Every English command phrase of ``fsm/commands.py`` (slot phrases with the names "big
-wave" and "airplane") is spoken by espeak-ng with two voices at two speeds
-(:data:`VOICES`), padded with 0.5 s before and 0.8 s after, and mixed with pink noise
-by sox at 20 dB and 10 dB SNR (speech RMS over noise RMS; ``sox -R`` makes the noise
-repeatable). Out-of-grammar sentences (:data:`OUT_OF_GRAMMAR`) are treated the same way.
-All clips go, one after the other, through one :class:`CommandRecognizer` (the
-adapter's decoding path: endpointer, grammar search, rejection), in 30 ms chunks.
+The audio is synthetic speech (espeak-ng; three voices per set: male, female, child-like
+pitch, each at its own speed), built by :mod:`adapters.speech.asr_eval`:
 
-Measured, per SNR: intent accuracy (the expected intent was accepted and no other),
-wrong commands accepted, out-of-grammar sentences accepted, latency after the end of
-speech (the audio time from the true end of speech — found in the clean signal — to the
-end of the chunk after which the result was ready, plus the compute time spent on that
-chunk and the end of the search; it holds when audio arrives in real time, which the
-real-time factor shows), and the real-time factor of decoding.
+* commands: every English phrase of ``fsm/commands.py`` (slot phrases with "big wave"
+  and "airplane"), in babble of six other talkers at 20 dB SNR, with 0.5 s of leading
+  silence and with none (speech at the first sample);
+* chatter: the held-out part of the corpus (``tests/data/chatter/heldout.txt``:
+  everyday sentences of a therapy session, none of them a command), in the same babble
+  and in quiet.
 
-The rejection thresholds (``SphinxSettings.score_mid``, ``max_unexplained``) were chosen
-on *other* voices (en-gb-x-rp+m3 at 160 wpm, en-us+f2 at 210) and *other* sentences
-(:data:`DEV_OUT_OF_GRAMMAR`): ``--dev`` runs that development set instead.
+Every clip is its own stream, decoded in 30 ms chunks through one
+:class:`CommandRecognizer` (endpointer, grammar search, rejection) with the default
+settings, its thresholds open so that the scores of every utterance are kept; each
+utterance is then judged by the same rule (``Rejection.decide``) with the default
+thresholds, which is what the recogniser decides (the thresholds change no boundary and
+no hypothesis). ``--cache FILE`` keeps the decoded utterances to judge them again.
+Measured: commands heard right (the expected intent accepted and no other),
+wrong commands, chatter taken as a command and as one of the strict intents (start,
+stop, done, cancel, yes, no, freeze, resume), latency after the end of speech (p50,
+p95; as when audio arrives in real time), real-time factor.
 
-Targets: intent accuracy ≥ 95 % at 20 dB, latency < 200 ms, no out-of-grammar sentence
-accepted. Prints one line.
+``--tune`` runs the *tuning* set instead (``tune.txt`` and other voices), decoded with
+every threshold open, and prints the thresholds that hear the most commands with at
+most 0.5 % of chatter taken as a command and 0.25 % as a strict intent (half the
+targets): that is how the defaults of :class:`SphinxSettings` were chosen.
 
-    .venv/bin/python bench/asr.py [--quick] [--dev] [--cache DIR]
+Targets (held-out): chatter as a command ≤ 1 %, as a strict intent ≤ 0.5 %; commands
+right ≥ 95 % with and without leading silence; latency p95 < 250 ms. Prints one line.
+
+    .venv/bin/python bench/asr.py [--tune] [--quick] [--misses] [--cache FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import functools
+import pickle
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
 
-# The corpus, the synthesis and the scoring live with the audio tests (one copy).
-from tests.test_asr_audio import (
-    DEV_OUT_OF_GRAMMAR,
-    DEV_VOICES,
-    OUT_OF_GRAMMAR,
-    SNRS,
-    VOICES,
-    command_corpus,
-    decode,
-    make_clips,
-    missing_tools,
-    recognizer,
-    summarise,
-)
+from adapters.speech import asr_eval as ev  # noqa: E402
+from adapters.speech.synthetic import espeak_missing  # noqa: E402
+
+CORPUS = ROOT / "tests" / "data" / "chatter"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="two phrases per intent")
-    ap.add_argument("--dev", action="store_true", help="the development set instead")
-    ap.add_argument("--cache", default=None, help="directory for the generated WAVs")
+    ap.add_argument("--tune", action="store_true", help="choose the thresholds (tuning set)")
+    ap.add_argument("--quick", action="store_true", help="two phrases per intent, 1/4 chatter")
+    ap.add_argument("--misses", action="store_true", help="also list misses and false alarms")
+    ap.add_argument("--cache", default=None, metavar="FILE",
+                    help="decoded utterances: read when it exists, else written")
     args = ap.parse_args(argv)
-    reason = missing_tools()
+    reason = espeak_missing()
+    if reason is None:
+        try:
+            import pocketsphinx  # noqa: F401
+            import soundfile  # noqa: F401
+        except ImportError as err:
+            reason = f"{err.name} is not installed (pip install 'naomi[asr]')"
     if reason:
         print(f"asr: skipped: {reason}")
         return 0
-    cache = Path(args.cache) if args.cache else Path(tempfile.gettempdir()) / "naomi-asr-bench"
-    voices = DEV_VOICES if args.dev else VOICES
-    oog = DEV_OUT_OF_GRAMMAR if args.dev else OUT_OF_GRAMMAR
-    items: list[tuple[str, str | None, str | None]] = [
-        *command_corpus(2 if args.quick else None), *((t, None, None) for t in oog),
-    ]
-    clips = make_clips(items, voices, SNRS, cache)
-    by = summarise(decode(recognizer(), clips))
-    parts = []
-    for snr in SNRS:
-        s = by[snr]
-        parts.append(
-            f"{snr:.0f}dB: intent acc {100 * s.accuracy:.1f}% ({s.correct}/{s.commands}), "
-            f"wrong {s.wrong}, out-of-grammar accepted {s.oog_accepted}/{s.oog}, "
-            f"latency after speech p50 {s.latency_ms(50):.0f} ms p95 {s.latency_ms(95):.0f} ms, "
-            f"RTF {s.rtf:.3f}"
-        )
-    print(("asr (dev set): " if args.dev else "asr: ") + "; ".join(parts))
+    from adapters.speech.sphinx import CommandRecognizer, SphinxSettings
+    from adapters.speech.sphinx.rejection import Rejection
+    from fsm import commands
+
+    @functools.lru_cache(maxsize=65536)
+    def parse(text: str) -> tuple[str | None, str | None]:
+        intent = commands.parse(text, ("en", "pt"))
+        return (intent.name, intent.argument) if intent else (None, None)
+
+    part = "tune" if args.tune else "heldout"
+    voices = ev.TUNE_VOICES if args.tune else ev.HELDOUT_VOICES
+    chatter = [t for t, _ in ev.read_corpus(CORPUS / f"{part}.txt")]
+    cmds = ev.command_items(commands.PHRASES["en"], 2 if args.quick else None)
+    if args.quick:
+        chatter = chatter[::4]
+    noises = ev.Noises([t for t, _ in ev.read_corpus(CORPUS / "babble.txt")],
+                       seed=11 if args.tune else 23)
+    defaults = SphinxSettings()
+    open_settings = defaults.model_copy(update={
+        "min_confidence": 0.5, "score_mid": -1e6, "min_word_score": -1e12,
+        "max_unexplained": 1.0, "strict_min_confidence": 0.0,
+        "strict_min_word_score": -1e12, "strict_max_unexplained": 1.0,
+    })
+    cache = Path(args.cache) if args.cache else None
+    if cache is not None and cache.exists():
+        with cache.open("rb") as fin:
+            outcomes: list[ev.Outcome] = pickle.load(fin)
+    else:
+        rec = CommandRecognizer(open_settings, jsgf=commands.jsgf("en"), parse_intent=parse)
+        rec.setup()
+        seed = 3 if args.tune else 7
+        outcomes = list(ev.decode(rec, ev.make_clips(
+            cmds, voices, ev.COMMAND_CONDITIONS, noises, seed=seed)))
+        outcomes += list(ev.decode(rec, ev.make_clips(
+            [(t, None, None) for t in chatter], voices, ev.CHATTER_CONDITIONS, noises,
+            seed=seed + 1)))
+        if cache is not None:
+            light = [dataclasses.replace(o, clip=dataclasses.replace(o.clip, pcm=o.clip.pcm[:0]))
+                     for o in outcomes]
+            with cache.open("wb") as fout:
+                pickle.dump(light, fout)
+    strict = defaults.strict_intents
+    chosen = defaults
+    if args.tune:
+        chosen, _ = ev.tune_settings(outcomes, defaults, parse)
+        picked = ", ".join(f"{n}={getattr(chosen, n):g}" for n in ev.TUNED)
+    rule = Rejection(chosen)
+    s = ev.summarise(outcomes, strict, rejection=rule, parse=parse)
+    by_lead = {
+        lead: ev.summarise([o for o in outcomes if o.clip.intent and o.clip.lead_s == lead],
+                           strict, rejection=rule, parse=parse)
+        for lead in sorted({c[1] for c in ev.COMMAND_CONDITIONS}, reverse=True)
+    }
+    line = (
+        f"asr ({'tuning' if args.tune else 'held-out'} set, synthetic espeak-ng speech, "
+        f"{len(voices)} voices): commands right at 20 dB babble {100 * s.accuracy:.1f}% "
+        f"({s.correct}/{s.commands}; "
+        + ", ".join(f"lead {lead:g} s {100 * b.accuracy:.1f}%" for lead, b in by_lead.items())
+        + f"), wrong {s.wrong}; chatter taken as a command {100 * s.chatter_rate:.2f}% "
+        f"({s.chatter_accepted}/{s.chatter}), as start/stop/done/cancel/yes/no/freeze/resume "
+        f"{100 * s.strict_rate:.2f}%; latency after speech p50 {s.latency_ms(50):.0f} ms "
+        f"p95 {s.latency_ms(95):.0f} ms; RTF {s.rtf:.3f}"
+    )
+    if args.tune:
+        line += f"; chosen: {picked}"
+    print(line)
+    if args.misses:
+        for m in s.missed:
+            print("  missed", m)
+        for f in s.false_alarms:
+            print("  false alarm", f)
     return 0
 
 

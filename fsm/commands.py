@@ -294,10 +294,11 @@ PHRASES: Final[Mapping[str, Mapping[str, tuple[str, ...]]]] = {
 }
 
 #: Vocatives and fillers dropped at the start of a clause (all active languages apply).
+#: Not "well": "well done" is praise, not ``done``.
 LEADING_FILLERS: Final[Mapping[str, tuple[str, ...]]] = {
     "en": (
         "hello robot", "hey robot", "hi robot", "hello", "hey", "hi", "robot", "nao",
-        "naomi", "please", "ok", "okay", "so", "well", "now", "and", "um", "uh", "er",
+        "naomi", "please", "ok", "okay", "so", "now", "and", "um", "uh", "er",
         "can you", "could you", "would you", "will you", "you can", "now you can",
     ),
     "pt": (

@@ -325,7 +325,8 @@ def test_jsgf_is_generated_from_the_tables() -> None:
 def test_jsgf_is_accepted_by_pocketsphinx_and_its_words_are_known() -> None:
     from pocketsphinx import Decoder
 
-    from adapters.speech.sphinx import DEFAULT_PRONUNCIATIONS, _grammar_words
+    from adapters.speech.sphinx import DEFAULT_PRONUNCIATIONS
+    from adapters.speech.sphinx.jsgf import grammar_words as _grammar_words
 
     d = Decoder(lm=None, loglevel="FATAL")
     text = jsgf("en")

@@ -14,6 +14,7 @@ import wave
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from adapters.base import AdapterContext, FatalAdapterError, NotReady, RecordingBus
@@ -30,17 +31,11 @@ from adapters.messages import (
 from adapters.speech.console import ConsoleSettings, ConsoleSpeechIn
 from adapters.speech.espeak import EspeakSettings, EspeakSpeechOut
 from adapters.speech.log import LogSettings, LogSpeechOut, speech_seconds
-from adapters.speech.sphinx import (
-    SpeakingGuard,
-    SphinxSettings,
-    SphinxSpeechIn,
-    check_wav,
-    drop_words,
-    grammar_from_phrases,
-    read_wav_chunks,
-    wav_format,
-    with_garbage,
-)
+from adapters.speech.sphinx import SphinxSettings, SphinxSpeechIn
+from adapters.speech.sphinx.audio import audio_info, read_chunks, read_pcm, resample
+from adapters.speech.sphinx.guard import OPEN, SPEAKING, TAIL, SpeakingGuard
+from adapters.speech.sphinx.jsgf import drop_words, grammar_from_phrases
+from adapters.speech.sphinx.rejection import Rejection, Scores
 from fsm import commands
 from tests.conftest import REPO
 
@@ -359,53 +354,50 @@ def test_wav_source_errors_are_clear_and_early(tmp_path: Path) -> None:
                        context()).setup()
     junk = tmp_path / "junk.wav"
     junk.write_bytes(b"this is not a wav file at all")
-    with pytest.raises(FatalAdapterError, match="not a readable WAV"):
+    with pytest.raises(FatalAdapterError, match="not a readable sound file"):
         SphinxSpeechIn(SphinxSettings(source="wav", wav=str(junk)), bus, context()).setup()
-    for rate, channels in ((44100, 1), (16000, 2), (8000, 1)):
-        path = tmp_path / f"{rate}-{channels}.wav"
-        with wave.open(str(path), "wb") as w:
-            w.setnchannels(channels)
-            w.setsampwidth(2)
-            w.setframerate(rate)
-            w.writeframes(bytes(4 * rate // 10))
-        with pytest.raises(FatalAdapterError, match="expected 16000 Hz, 16-bit, mono") as err:
-            SphinxSpeechIn(SphinxSettings(source="wav", wav=str(path)), bus, context()).setup()
-        assert f"{rate} Hz" in str(err.value)
-        assert "sox" in str(err.value)
-        with pytest.raises(FatalAdapterError, match="expected 16000 Hz"):
-            check_wav(wav_format(path), path)
-    assert bus.alive == set()  # nothing started
-
-
-def test_wav_reader_takes_extensible_headers_and_survives_truncation(tmp_path: Path) -> None:
-    good = tmp_path / "good.wav"
-    with wave.open(str(good), "wb") as w:
+    empty = tmp_path / "empty.wav"
+    with wave.open(str(empty), "wb") as w:
         w.setnchannels(1)
         w.setsampwidth(2)
         w.setframerate(16000)
-        w.writeframes(bytes(range(256)) * 125)  # 32000 bytes = 1 s
-    assert b"".join(read_wav_chunks(good)) == bytes(range(256)) * 125
-    data = good.read_bytes()
-    cut = tmp_path / "cut.wav"
-    cut.write_bytes(data[: len(data) // 2 + 1])  # header promises more than is there
-    assert len(b"".join(read_wav_chunks(cut))) == (len(data) // 2 + 1 - 44) // 2 * 2
-    header_only = tmp_path / "header.wav"
-    header_only.write_bytes(data[:30])
-    with pytest.raises(FatalAdapterError, match="truncated"):
-        list(read_wav_chunks(header_only))
-    # WAVE_FORMAT_EXTENSIBLE (what sox writes for some files): fmt tag 0xFFFE + PCM GUID
-    import struct
+    with pytest.raises(FatalAdapterError, match="holds no audio"):
+        audio_info(empty)
+    assert bus.alive == set()  # nothing started
 
-    fmt = struct.pack("<HHIIHHHHIH14s", 0xFFFE, 1, 16000, 32000, 2, 16, 22, 16, 4, 1,
-                      b"\x00\x00\x00\x00\x10\x00\x80\x00\x00\xaa\x008\x9bq")
-    pcm = bytes(3200)
-    ext = tmp_path / "ext.wav"
-    ext.write_bytes(b"RIFF" + struct.pack("<I", 4 + 8 + len(fmt) + 8 + len(pcm)) + b"WAVE"
-                    + b"fmt " + struct.pack("<I", len(fmt)) + fmt
-                    + b"data" + struct.pack("<I", len(pcm)) + pcm)
-    info = wav_format(ext)
-    assert (info.tag, info.rate, info.channels, info.bits) == (1, 16000, 1, 16)
-    assert b"".join(read_wav_chunks(ext)) == pcm
+
+def _tone(rate: int, channels: int, seconds: float, path: Path) -> np.ndarray:
+    """A 440 Hz tone written as 16-bit WAV; returns the samples written (float)."""
+    t = np.arange(round(seconds * rate)) / rate
+    x = 0.5 * np.sin(2 * np.pi * 440.0 * t)
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(channels)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes(np.repeat((x * 32767).astype("<i2"), channels).tobytes())
+    return x
+
+
+def test_wav_files_of_other_rates_and_channels_are_converted(tmp_path: Path) -> None:
+    native = tmp_path / "native.wav"
+    x = _tone(16000, 1, 1.0, native)
+    pcm = read_pcm(native)
+    assert pcm == (x * 32767).astype("<i2").tobytes()  # read as is, no conversion
+    assert audio_info(native).native
+    chunks = list(read_chunks(native, chunk_s=0.03))
+    assert {len(c) for c in chunks[:-1]} == {960}
+    for rate, channels in ((44100, 2), (8000, 1), (22050, 1)):
+        path = tmp_path / f"{rate}-{channels}.wav"
+        _tone(rate, channels, 25.0, path)  # longer than one conversion block
+        info = audio_info(path)
+        assert (info.rate, info.channels, info.native) == (rate, channels, False)
+        y = np.frombuffer(read_pcm(path), dtype="<i2").astype(np.float64) / 32767
+        assert abs(y.size - 25 * 16000) <= 1
+        ref = 0.5 * np.sin(2 * np.pi * 440.0 * np.arange(y.size) / 16000)
+        inner = slice(1000, y.size - 1000)  # the filter's edges aside
+        assert np.max(np.abs(y[inner] - ref[inner])) < 0.01, rate  # no seams between blocks
+    with pytest.raises(ValueError, match="positive"):
+        resample(np.zeros(10), 0)
 
 
 def test_microphone_without_a_sound_device_is_not_ready() -> None:
@@ -459,34 +451,54 @@ def test_grammar_text_helpers() -> None:
         drop_words("<a> = maybe;\n", {"maybe"})
     with pytest.raises(FatalAdapterError, match="pronunciations"):
         drop_words("<a> = (maybe | no) yes;\n", {"maybe"})
-    wrapped = with_garbage(g, ["garbage_aa", "garbage_b"], 1e-20)
-    assert "public <command>" not in wrapped
-    assert "public <naomi_utterance> = /1/ <command> | /1e-20/ <naomi_garbage>;" in wrapped
-    assert "<naomi_phone> = garbage_aa | garbage_b;" in wrapped
     kw = grammar_from_phrases(["stop", "call it {name}", "let's go", "emergency stop"])
     assert "public <command> = stop | let's go | emergency stop;" in kw
     assert grammar_from_phrases(["show {name}"]) == ""
 
 
-def test_speaking_guard_mutes_while_speaking_and_for_the_tail() -> None:
+def test_speaking_guard_mutes_while_speaking_and_keeps_the_tail() -> None:
     now = [100.0]
     guard = SpeakingGuard(tail_s=0.5, max_s=30.0, clock=lambda: now[0])
-    assert not guard.muted()
+    assert guard.state() == OPEN and not guard.muted()
     guard.on_speaking(Speaking(t=1.0, id="a", active=True))
-    assert guard.muted()
+    assert guard.state() == SPEAKING
     now[0] += 10.0
-    assert guard.muted()
+    assert guard.state() == SPEAKING
     guard.on_speaking(Speaking(t=2.0, id="a", active=False))
-    assert guard.muted()  # the tail
+    assert guard.state() == TAIL and guard.muted()  # the echo: pre-roll only
     now[0] += 0.49
-    assert guard.muted()
+    assert guard.state() == TAIL
     now[0] += 0.02
-    assert not guard.muted()
+    assert guard.state() == OPEN
     guard.on_speaking(Speaking(t=3.0, id="b", active=True))  # a start that never stops
     now[0] += 31.0
-    assert guard.muted()  # expires now, then the tail
+    assert guard.state() == TAIL  # expires now, then the tail
     now[0] += 0.6
-    assert not guard.muted()
+    assert guard.state() == OPEN
+
+
+def test_rejection_rule_names_the_threshold_that_failed() -> None:
+    s = SphinxSettings(score_mid=-20.0, score_scale=2.0, min_word_score=-50.0,
+                       max_unexplained=0.3, strict_min_confidence=0.9,
+                       strict_min_word_score=-30.0, strict_max_unexplained=0.1)
+    rule = Rejection(s)
+    good = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.0)
+    assert rule.confidence(good) == pytest.approx(1 / (1 + np.exp(-5.0)))
+    assert rule.decide("show me wave", "show", good).accepted
+    assert rule.decide("stop", "stop", good).accepted  # strict, and it passes
+    assert not rule.decide("", None, good).accepted
+    assert "no command" in rule.decide("what", None, good).reason
+    weak = Scores(100, phone_ratio=-19.0, worst_word=-20.0, unexplained=0.0)  # conf 0.62
+    assert rule.decide("show me wave", "show", weak).accepted
+    d = rule.decide("stop", "stop", weak)
+    assert not d.accepted and "strict 0.9" in d.reason
+    forced = Scores(100, phone_ratio=-10.0, worst_word=-40.0, unexplained=0.0)
+    assert rule.decide("show me wave", "show", forced).accepted
+    assert "worst word" in rule.decide("cancel", "cancel", forced).reason
+    hidden = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.2)
+    assert rule.decide("show me wave", "show", hidden).accepted
+    assert "unexplained" in rule.decide("yes", "yes", hidden).reason
+    assert rule.confidence(Scores.empty()) == 0.0
 
 
 def test_sphinx_adapter_has_the_app_grammar_from_the_context() -> None:

@@ -1,0 +1,304 @@
+"""Measuring a command recogniser on synthetic speech: corpus, clips, outcomes, rates.
+
+Used by ``bench/asr.py`` (the whole corpus) and the audio tests (a few dozen clips).
+A *clip* is one utterance spoken by an espeak-ng :class:`~adapters.speech.synthetic.Voice`
+in one *condition*: ``babble20`` (babble of six other talkers at 20 dB SNR over the
+whole clip) or ``quiet`` (only a microphone's self-noise, 50 dB under the speech),
+with 0.5 s of leading silence or none (``lead_s`` 0: speech at the first sample, the
+noise too). Every clip also gets the self-noise and a random level (peak −20 to −3
+dBFS). Commands are the grammar's phrases (slot phrases with :data:`SLOT_EXAMPLES`);
+chatter comes from the corpus files (``tests/data/chatter``: ``tune.txt`` chooses the
+thresholds, ``heldout.txt`` is only ever measured, ``babble.txt`` only mixed into noise).
+Nothing here imports the application: the phrase table and the parser are arguments.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Final
+
+import numpy as np
+
+from adapters.speech import synthetic as syn
+from adapters.speech.sphinx.audio import SAMPLE_RATE
+from adapters.speech.sphinx.recognizer import CommandRecognizer, Recognition
+from adapters.speech.sphinx.rejection import Rejection
+from adapters.speech.sphinx.settings import SphinxSettings
+
+#: Voices the thresholds are chosen with (male, female, child-like pitch).
+TUNE_VOICES: Final = (
+    syn.Voice("en-us", 160, 50, "male"),
+    syn.Voice("en-gb+f3", 175, 55, "female"),
+    syn.Voice("en-us+f4", 165, 80, "child"),
+)
+#: Voices of the held-out measurement (none of them tunes anything).
+HELDOUT_VOICES: Final = (
+    syn.Voice("en-gb", 145, 45, "male"),
+    syn.Voice("en-us+f2", 190, 60, "female"),
+    syn.Voice("en-gb+f4", 170, 82, "child"),
+)
+#: Voices of the babble talkers.
+BABBLE_VOICES: Final = (
+    syn.Voice("en-gb-x-rp+m3", 150, 45, "male"),
+    syn.Voice("en-us+m2", 170, 40, "male"),
+    syn.Voice("en-gb-scotland+f1", 165, 60, "female"),
+    syn.Voice("en-us+f5", 175, 65, "female"),
+)
+SLOT_EXAMPLES: Final = ("big wave", "airplane")
+#: (condition, leading silence) of each kind of clip.
+COMMAND_CONDITIONS: Final = (("babble20", 0.5), ("babble20", 0.0))
+CHATTER_CONDITIONS: Final = (("babble20", 0.5), ("quiet", 0.5))
+SNR_DB: Final = 20.0
+SELF_NOISE_DB: Final = 50.0
+TAIL_S: Final = 0.8
+
+Parse = Callable[[str], tuple[str | None, str | None]]
+
+
+def read_corpus(path: str | Path) -> list[tuple[str, str]]:
+    """(sentence, category) for each line of a corpus file (``# name`` lines name the
+    category of the lines that follow; the first comment block is the file's header)."""
+    out: list[tuple[str, str]] = []
+    category = ""
+    for raw in Path(path).read_text(encoding="utf-8").splitlines():
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            category = line.lstrip("#").strip()
+            continue
+        out.append((line, category))
+    return out
+
+
+def command_items(table: Mapping[str, Sequence[str]], per_intent: int | None = None,
+                  slot: str = "{name}") -> list[tuple[str, str, str | None]]:
+    """(text, intent, argument) for the phrases of ``table`` (intent → phrases),
+    ``per_intent`` of each (all by default); slot phrases once per example name."""
+    out: list[tuple[str, str, str | None]] = []
+    for intent, phrases in table.items():
+        for phrase in list(phrases)[:per_intent]:
+            if phrase.endswith(slot):
+                out.extend((phrase.replace(slot, n), intent, n) for n in SLOT_EXAMPLES)
+            else:
+                out.append((phrase, intent, None))
+    return out
+
+
+@dataclass(frozen=True)
+class Clip:
+    """One synthetic utterance (see the module docstring); ``intent`` None: chatter."""
+
+    text: str
+    intent: str | None
+    argument: str | None
+    voice: syn.Voice
+    condition: str
+    lead_s: float
+    pcm: np.ndarray
+    speech_start: int
+    speech_end: int
+    length: int  # samples (pcm may be dropped from a kept outcome)
+
+    @property
+    def duration_s(self) -> float:
+        return self.length / SAMPLE_RATE
+
+    @property
+    def speech_end_s(self) -> float:
+        return self.speech_end / SAMPLE_RATE
+
+
+class Noises:
+    """The noise tracks: babble of :data:`BABBLE_VOICES` saying ``babble_sentences``,
+    and white self-noise; ``seed`` makes them repeatable."""
+
+    def __init__(self, babble_sentences: Sequence[str], seed: int = 1) -> None:
+        self.babble = syn.babble(babble_sentences, BABBLE_VOICES, 60.0, talkers=6, seed=seed)
+        self.white = np.random.default_rng(seed + 1).normal(0.0, 0.1, 60 * SAMPLE_RATE)
+
+
+def make_clips(
+    items: Iterable[tuple[str, str | None, str | None]], voices: Sequence[syn.Voice],
+    conditions: Sequence[tuple[str, float]], noises: Noises, *, seed: int = 0,
+) -> Iterator[Clip]:
+    """Every item × voice × condition as a :class:`Clip` (made lazily)."""
+    rng = np.random.default_rng(seed)
+    for text, intent, argument in items:
+        for voice in voices:
+            speech = syn.speak(text, voice)
+            for condition, lead in conditions:
+                self_noise = syn.mix(speech, lead_s=lead, tail_s=TAIL_S, noise=noises.white,
+                                     snr_db=SELF_NOISE_DB, peak_dbfs=0.0, rng=rng)
+                x = self_noise.pcm.astype(np.float64) / 32768.0
+                peak = float(rng.uniform(-20.0, -3.0))
+                if condition == "babble20":
+                    m = syn.mix(speech, lead_s=lead, tail_s=TAIL_S, noise=noises.babble,
+                                snr_db=SNR_DB, peak_dbfs=0.0, rng=rng)
+                    x = x + m.pcm.astype(np.float64) / 32768.0 - _padded(speech, lead)
+                elif condition != "quiet":
+                    raise ValueError(f"unknown condition {condition!r}")
+                scale = 10 ** (peak / 20.0)
+                pcm = np.clip(np.round(x * scale * 32767.0), -32768, 32767).astype(np.int16)
+                start = self_noise.speech_start
+                yield Clip(text, intent, argument, voice, condition, lead, pcm, start,
+                           start + speech.size, pcm.size)
+
+
+def _padded(speech: np.ndarray, lead_s: float) -> np.ndarray:
+    """``speech`` at peak 0 dBFS placed as :func:`syn.mix` places it (to take it out of
+    one of two mixes, keeping only their noises)."""
+    lead = round(lead_s * SAMPLE_RATE)
+    x = np.zeros(lead + speech.size + round(TAIL_S * SAMPLE_RATE))
+    x[lead : lead + speech.size] = speech / (np.max(np.abs(speech)) + 1e-12) * 32767 / 32768
+    return x
+
+
+@dataclass
+class Outcome:
+    """A clip and what the recogniser made of it (every utterance, accepted or not)."""
+
+    clip: Clip
+    results: list[Recognition]
+    wall_s: float
+
+    def accepted(self, rejection: Rejection | None = None, parse: Parse | None = None,
+                 ) -> list[tuple[str | None, Recognition]]:
+        """(intent, result) of the accepted utterances; with ``rejection`` and
+        ``parse``, judged again by that rule (thresholds being chosen)."""
+        if rejection is None or parse is None:
+            return [(r.intent, r) for r in self.results if r.accepted]
+        out = []
+        for r in self.results:
+            intent = parse(r.hypothesis)[0] if r.hypothesis else None
+            if rejection.decide(r.hypothesis, intent, r.scores).accepted:
+                out.append((intent, r))
+        return out
+
+
+def decode(rec: CommandRecognizer, clips: Iterable[Clip]) -> Iterator[Outcome]:
+    """Each clip as its own stream (30 ms chunks, then its end), one after the other
+    through the same recogniser (its running normalisation carries over)."""
+    for clip in clips:
+        t0 = time.perf_counter()
+        results = rec.decode_pcm(clip.pcm.astype("<i2").tobytes())
+        yield Outcome(clip, results, time.perf_counter() - t0)
+
+
+@dataclass
+class Summary:
+    """Rates over outcomes (see :func:`summarise`)."""
+
+    commands: int = 0
+    correct: int = 0
+    wrong: int = 0
+    chatter: int = 0
+    chatter_accepted: int = 0
+    chatter_strict: int = 0
+    latencies: list[float] = field(default_factory=list)
+    audio_s: float = 0.0
+    wall_s: float = 0.0
+    false_alarms: list[str] = field(default_factory=list)
+    missed: list[str] = field(default_factory=list)
+
+    @property
+    def accuracy(self) -> float:
+        return self.correct / self.commands if self.commands else math.nan
+
+    @property
+    def chatter_rate(self) -> float:
+        return self.chatter_accepted / self.chatter if self.chatter else math.nan
+
+    @property
+    def strict_rate(self) -> float:
+        return self.chatter_strict / self.chatter if self.chatter else math.nan
+
+    def latency_ms(self, q: float) -> float:
+        return 1000.0 * float(np.percentile(self.latencies, q)) if self.latencies else math.nan
+
+    @property
+    def rtf(self) -> float:
+        return self.wall_s / self.audio_s if self.audio_s else math.nan
+
+
+def summarise(
+    outcomes: Iterable[Outcome], strict_intents: Sequence[str], *,
+    rejection: Rejection | None = None, parse: Parse | None = None,
+) -> Summary:
+    """Command accuracy (the expected intent accepted and no other), wrong commands,
+    chatter taken as any command and as one of ``strict_intents``, latency after the
+    end of speech (audio from the true end of speech to the end of the chunk after which
+    the result was ready, plus the compute time of that chunk: what it is when audio
+    arrives in real time) and the real-time factor; ``rejection``/``parse``: judged
+    again with other thresholds (see :meth:`Outcome.accepted`)."""
+    s = Summary()
+    for o in outcomes:
+        s.audio_s += o.clip.duration_s
+        s.wall_s += o.wall_s
+        acc = o.accepted(rejection, parse)
+        label = f"{o.clip.text!r}/{o.clip.voice.kind}/{o.clip.condition}/lead{o.clip.lead_s:g}"
+        if o.clip.intent is None:
+            s.chatter += 1
+            if acc:
+                s.chatter_accepted += 1
+                s.chatter_strict += any(i in strict_intents for i, _ in acc)
+                s.false_alarms.append(f"{label}->{acc[0][1].hypothesis!r}")
+            continue
+        s.commands += 1
+        right = bool(acc) and all(i == o.clip.intent for i, _ in acc)
+        s.correct += right
+        s.wrong += any(i != o.clip.intent for i, _ in acc)
+        if not right:
+            s.missed.append(f"{label}->{[r.hypothesis for r in o.results]}")
+        for i, r in acc:
+            if i == o.clip.intent:
+                s.latencies.append(r.decided_s - o.clip.speech_end_s + r.compute_s)
+                break
+    return s
+
+
+def tune_settings(
+    outcomes: Sequence[Outcome], base: SphinxSettings, parse: Parse, *,
+    max_chatter: float = 0.005, max_strict: float = 0.0025, rounds: int = 3,
+) -> tuple[SphinxSettings, Summary]:
+    """The thresholds, chosen on ``outcomes`` (decoded with every threshold open), that
+    hear the most commands while chatter is taken as a command at most ``max_chatter``
+    of the time and as a strict intent at most ``max_strict``: a coordinate search over
+    :data:`TUNED` (each threshold in turn over its grid, ``rounds`` times). Returns the
+    settings and their summary on ``outcomes``."""
+    strict = base.strict_intents
+
+    def judged(st: SphinxSettings) -> tuple[tuple[bool, float], Summary]:
+        sm = summarise(outcomes, strict, rejection=Rejection(st), parse=parse)
+        ok = sm.chatter_rate <= max_chatter and sm.strict_rate <= max_strict
+        return (ok, sm.accuracy), sm
+
+    best = base
+    best_key, best_sum = judged(base)
+    for _ in range(rounds):
+        for name, grid in TUNED.items():
+            for v in grid:
+                cand = best.model_copy(update={name: float(v)})
+                key, sm = judged(cand)
+                if key[0] > best_key[0] or (key[0] == best_key[0] and key[1] > best_key[1]):
+                    best, best_key, best_sum = cand, key, sm
+    return best, best_sum
+
+
+_WORD_GRID: Final = (-1e9, -120.0, -100.0, -90.0, -80.0, -70.0, -60.0, -50.0, -40.0, -30.0,
+                     -20.0)
+_UNEXPLAINED_GRID: Final = (1.0, 0.5, 0.35, 0.25, 0.15, 0.1, 0.05, 0.0)
+#: The thresholds :func:`tune_settings` chooses, and the values it tries.
+TUNED: Final[dict[str, tuple[float, ...]]] = {
+    "score_mid": tuple(float(x) for x in np.arange(-60.0, 10.1, 2.5)),
+    "min_word_score": _WORD_GRID,
+    "max_unexplained": _UNEXPLAINED_GRID,
+    "strict_min_confidence": (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995, 0.999,
+                              0.9999),
+    "strict_min_word_score": _WORD_GRID,
+    "strict_max_unexplained": _UNEXPLAINED_GRID,
+}

@@ -1,0 +1,115 @@
+"""``speech_in: {adapter: pocketsphinx, …}``: the settings of the recogniser and adapter."""
+
+from __future__ import annotations
+
+from typing import Final, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+#: Words of the command grammar that the default CMU dictionary lacks.
+DEFAULT_PRONUNCIATIONS: Final[dict[str, str]] = {
+    "nao": "N AW",
+    "unfreeze": "AH N F R IY Z",
+}
+
+#: Intents that change what the robot does in the middle of a lesson: held to the
+#: stricter thresholds (``strict_*``), as hard to fire by accident as ``freeze``.
+STRICT_INTENTS: Final = ("start", "stop", "done", "cancel", "yes", "no", "freeze", "resume")
+
+
+class SphinxSettings(BaseModel):
+    """``speech_in: {adapter: pocketsphinx, …}`` (see :mod:`adapters.speech.sphinx`)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    adapter: Literal["pocketsphinx"] = "pocketsphinx"
+    source: Literal["microphone", "stdin", "wav"] = "microphone"
+    wav: str | None = None
+    model_dir: str | None = Field(default=None, description="acoustic model (default: English)")
+    dictionary: str | None = None
+    lang: str = Field(default="en", description="language of the model (tag of utterances)")
+    device: str | int | None = Field(default=None, description="sounddevice input device")
+    realtime: bool = Field(default=True, description="wav source: play at real time")
+    # rejection ---------------------------------------------------------------------
+    min_confidence: float = Field(default=0.5, ge=0.0, le=1.0)
+    score_mid: float = Field(
+        default=-30.0,
+        description="acoustic log-likelihood ratio per speech frame, command grammar against "
+        "the free phone loop, that means confidence 0.5",
+    )
+    score_scale: float = Field(default=3.0, gt=0.0, description="score units per logit")
+    min_word_score: float = Field(
+        default=-60.0,
+        description="lowest log-likelihood ratio per frame of any single word against the "
+        "phone loop over the same frames (a forced word in out-of-grammar speech)",
+    )
+    max_unexplained: float = Field(
+        default=0.35, ge=0.0, le=1.0,
+        description="largest share of the speech explained as silence or noise after the "
+        "first word",
+    )
+    strict_intents: tuple[str, ...] = Field(
+        default=STRICT_INTENTS,
+        description="intents held to the strict_* thresholds (they change the lesson)",
+    )
+    strict_min_confidence: float = Field(default=0.5, ge=0.0, le=1.0)
+    strict_min_word_score: float = Field(default=-60.0)
+    strict_max_unexplained: float = Field(default=0.35, ge=0.0, le=1.0)
+    # endpointing -------------------------------------------------------------------
+    end_silence_s: float = Field(
+        default=0.4, ge=0.03, le=2.0,
+        description="silence that ends speech when no whole command was heard (yet)",
+    )
+    prefix_silence_s: float = Field(
+        default=0.14, ge=0.02, le=2.0,
+        description="silence that ends a whole command that a longer one continues "
+        "(stop / stop the robot)",
+    )
+    command_silence_s: float = Field(
+        default=0.1, ge=0.02, le=2.0,
+        description="silence that ends a whole command that no longer one continues",
+    )
+    end_ratio: float = Field(
+        default=0.9, gt=0.5, lt=1.0, description="share of the silence window that must be quiet"
+    )
+    energy_margin_db: float = Field(
+        default=4.0, gt=0.0, le=40.0, description="a frame this far over the floor is speech"
+    )
+    onset_margin_db: float = Field(
+        default=8.0, gt=0.0, le=40.0, description="speech opens this far over the floor"
+    )
+    noise_window_s: float = Field(
+        default=2.0, ge=0.1, le=60.0, description="recent non-speech audio the floor is taken from"
+    )
+    preroll_s: float = Field(
+        default=0.5, ge=0.0, le=1.0,
+        description="audio before the detected onset also decoded (soft onsets such as s)",
+    )
+    max_utterance_s: float = Field(default=10.0, gt=0.5, le=60.0)
+    # the robot's own voice -----------------------------------------------------------
+    speaking_tail_s: float = Field(
+        default=0.3, ge=0.0, le=10.0,
+        description="after the robot stops speaking, audio opens no utterance for this long "
+        "(its echo) but is kept: a child who starts at once is heard from the start",
+    )
+    max_speaking_s: float = Field(default=30.0, gt=0.0, le=600.0)
+    # decoder -------------------------------------------------------------------------
+    pronunciations: dict[str, str] = Field(default_factory=lambda: dict(DEFAULT_PRONUNCIATIONS))
+    cmn: Literal["batch", "live"] = Field(
+        default="live",
+        description="live: decoded while spoken, with a running normalisation; batch: each "
+        "utterance decoded at its end, normalised on itself (slower to answer)",
+    )
+    warmup_utterances: int = Field(
+        default=3, ge=0, le=100,
+        description="live: the first utterances are decoded as batch to seed the running "
+        "normalisation (without it the first commands after start are often missed)",
+    )
+    dither: bool = Field(
+        default=True,
+        description="add 1/2 LSB of noise before the features (digital silence, as in "
+        "synthesised files, otherwise derails the decoder); seeded, so results repeat",
+    )
+    decoder_options: dict[str, str | int | float | bool] = Field(
+        default_factory=dict, description="extra pocketsphinx options, e.g. {beam: 1e-60}"
+    )
