@@ -21,8 +21,8 @@ wrong commands, chatter taken as a command and as one of the strict intents (sta
 stop, done, cancel, yes, no, freeze, resume), latency after the end of speech (p50,
 p95; as when audio arrives in real time), real-time factor.
 
-``--tune`` runs the *tuning* set instead (``tune.txt`` and other voices), decoded with
-every threshold open, and prints the thresholds that hear the most commands with at
+``--tune`` runs the *tuning* set instead (``tune.txt`` and other voices, plus two
+phrases per intent in quiet), decoded with every threshold open, and prints the thresholds that hear the most commands with at
 most 0.5 % of chatter taken as a command and 0.25 % as a strict intent (half the
 targets): that is how the defaults of :class:`SphinxSettings` were chosen.
 
@@ -105,6 +105,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         outcomes += list(ev.decode(rec, ev.make_clips(
             [(t, None, None) for t in chatter], voices, ev.CHATTER_CONDITIONS, noises,
             seed=seed + 1)))
+        if args.tune:  # commands in quiet too, by a recogniser of their own
+            quiet = CommandRecognizer(open_settings, jsgf=commands.jsgf("en"),
+                                      parse_intent=parse)
+            quiet.setup()
+            outcomes += list(ev.decode(quiet, ev.make_clips(
+                ev.command_items(commands.PHRASES["en"], 2), voices,
+                [("quiet", 0.5), ("quiet", 0.0)], noises, seed=seed)))
         if cache is not None:
             light = [dataclasses.replace(o, clip=dataclasses.replace(o.clip, pcm=o.clip.pcm[:0]))
                      for o in outcomes]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import io
+import math
 import queue
 import shutil
 import subprocess
@@ -507,3 +508,37 @@ def test_sphinx_adapter_has_the_app_grammar_from_the_context() -> None:
                              stream=io.BytesIO())
     assert adapter.recognizer._jsgf == commands.jsgf("en")
     assert "do you know this movement" in ctx.grammar_phrases
+
+
+def test_thresholds_are_tuned_per_group_under_the_chatter_limits() -> None:
+    from adapters.speech import asr_eval as ev
+    from adapters.speech.sphinx.recognizer import Recognition
+    from adapters.speech.synthetic import Voice
+
+    def outcome(intent: str | None, hyp: str, ratio: float, word: float) -> ev.Outcome:
+        clip = ev.Clip(hyp, intent, None, Voice("en-us", 160), "quiet", 0.5,
+                       np.zeros(0, dtype=np.int16), 0, 16000, 32000)
+        r = Recognition(hyp, hyp, None, None, 1.0, True, 0.5, 1.0, 1.1, 0.01, 100,
+                        Scores(100, ratio, word, 0.0))
+        return ev.Outcome(clip, [r], 0.01)
+
+    def parse(text: str) -> tuple[str | None, str | None]:
+        intent = commands.parse(text)
+        return (intent.name, intent.argument) if intent else (None, None)
+
+    outcomes = [
+        outcome("stop", "stop", -8.0, -20.0),  # strict, clear
+        outcome("stop", "stop", -15.0, -20.0),  # strict, weak: lost to the chatter below
+        outcome("show", "show me wave", -15.0, -20.0),  # other, weak: heard
+        outcome(None, "stop", -12.0, -20.0),  # chatter forced onto a strict command
+        outcome(None, "show me wave", -30.0, -45.0),  # chatter forced onto another
+    ] + [outcome(None, "", -math.inf, -math.inf) for _ in range(300)]
+    # limits: chatter as a command 1 of 302 (0.5 %), as a strict intent none (0.25 %)
+    chosen, s = ev.tune_settings(outcomes, SphinxSettings(), parse)
+    assert (s.correct, s.commands, s.chatter_strict) == (2, 3, 0)
+    assert s.chatter_accepted <= 1
+    rule = Rejection(chosen)
+    assert rule.decide("stop", "stop", Scores(100, -8.0, -20.0, 0.0)).accepted
+    assert not rule.decide("stop", "stop", Scores(100, -12.0, -20.0, 0.0)).accepted
+    assert rule.decide("show me wave", "show", Scores(100, -15.0, -20.0, 0.0)).accepted
+    assert chosen.strict_min_confidence > 0.5

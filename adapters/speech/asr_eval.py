@@ -261,44 +261,108 @@ def summarise(
     return s
 
 
+@dataclass(frozen=True)
+class _Table:
+    """Every utterance with a parsable hypothesis, as arrays: its clip, its intent's
+    index, whether that intent is strict, right for its clip, and its three scores."""
+
+    clip: np.ndarray
+    strict: np.ndarray
+    right: np.ndarray
+    ratio: np.ndarray
+    word: np.ndarray
+    unexplained: np.ndarray
+    is_command: np.ndarray  # per clip
+    n_clips: int
+
+
+def _table(outcomes: Sequence[Outcome], parse: Parse, strict: Sequence[str]) -> _Table:
+    rows = []
+    for c, o in enumerate(outcomes):
+        for r in o.results:
+            intent = parse(r.hypothesis)[0] if r.hypothesis else None
+            if intent is None:
+                continue
+            rows.append((c, intent in strict, intent == o.clip.intent, r.scores.phone_ratio,
+                         r.scores.worst_word, r.scores.unexplained))
+    cols = list(zip(*rows, strict=True)) if rows else [()] * 6
+    return _Table(
+        np.array(cols[0], dtype=int), np.array(cols[1], dtype=bool),
+        np.array(cols[2], dtype=bool), np.array(cols[3], dtype=float),
+        np.array(cols[4], dtype=float), np.array(cols[5], dtype=float),
+        np.array([o.clip.intent is not None for o in outcomes]), len(outcomes),
+    )
+
+
 def tune_settings(
     outcomes: Sequence[Outcome], base: SphinxSettings, parse: Parse, *,
-    max_chatter: float = 0.005, max_strict: float = 0.0025, rounds: int = 3,
+    max_chatter: float = 0.005, max_strict: float = 0.0025,
 ) -> tuple[SphinxSettings, Summary]:
     """The thresholds, chosen on ``outcomes`` (decoded with every threshold open), that
     hear the most commands while chatter is taken as a command at most ``max_chatter``
-    of the time and as a strict intent at most ``max_strict``: a coordinate search over
-    :data:`TUNED` (each threshold in turn over its grid, ``rounds`` times). Returns the
-    settings and their summary on ``outcomes``."""
-    strict = base.strict_intents
+    of the time and as a strict intent at most ``max_strict``. Each group of intents
+    (strict, other) has its own three thresholds (path ratio, worst word, unexplained);
+    every combination of :data:`GRID` is tried for each group, and the best feasible pair
+    of the two groups' Pareto fronts (chatter accepted against commands heard) wins.
+    Returns the settings and their summary on ``outcomes``."""
+    t = _table(outcomes, parse, base.strict_intents)
+    chatter = int(np.sum(~t.is_command))
+    combos = [(a, b, c) for a in GRID["ratio"] for b in GRID["word"] for c in GRID["unexplained"]]
 
-    def judged(st: SphinxSettings) -> tuple[tuple[bool, float], Summary]:
-        sm = summarise(outcomes, strict, rejection=Rejection(st), parse=parse)
-        ok = sm.chatter_rate <= max_chatter and sm.strict_rate <= max_strict
-        return (ok, sm.accuracy), sm
+    def accepted(group: np.ndarray, combo: tuple[float, float, float]) -> np.ndarray:
+        a, b, c = combo
+        return group & (t.ratio >= a) & (t.word >= b) & (t.unexplained <= c)
 
-    best = base
-    best_key, best_sum = judged(base)
-    for _ in range(rounds):
-        for name, grid in TUNED.items():
-            for v in grid:
-                cand = best.model_copy(update={name: float(v)})
-                key, sm = judged(cand)
-                if key[0] > best_key[0] or (key[0] == best_key[0] and key[1] > best_key[1]):
-                    best, best_key, best_sum = cand, key, sm
-    return best, best_sum
+    def front(group: np.ndarray) -> list[tuple[tuple[float, float, float], np.ndarray]]:
+        scored = []
+        for combo in combos:
+            acc = accepted(group, combo)
+            fa = len(set(t.clip[acc & ~t.is_command[t.clip]]))
+            right = len(set(t.clip[acc & t.right]))
+            scored.append((fa, -right, combo, acc))
+        scored.sort(key=lambda x: (x[0], x[1]))
+        out, best = [], 1
+        for fa, neg_right, combo, acc in scored:
+            if -neg_right > -best or best == 1:
+                out.append((combo, acc))
+                best = neg_right
+            if fa > max_chatter * chatter:
+                break
+        return out
+
+    best: tuple[float, tuple[float, float, float], tuple[float, float, float]] | None = None
+    fronts = front(~t.strict), front(t.strict)
+    for cn, an in fronts[0]:
+        for cs, as_ in fronts[1]:
+            acc = an | as_
+            fa_clips = set(t.clip[acc & ~t.is_command[t.clip]])
+            fa_strict = set(t.clip[as_ & ~t.is_command[t.clip]])
+            if len(fa_clips) > max_chatter * chatter or len(fa_strict) > max_strict * chatter:
+                continue
+            wrong = set(t.clip[acc & ~t.right])
+            right = set(t.clip[acc & t.right]) - wrong
+            if best is None or len(right) > best[0]:
+                best = (len(right), cn, cs)
+    if best is None:
+        raise ValueError("no thresholds meet the chatter limits on these outcomes")
+    _, (rn, wn, un), (rs, ws, us) = best
+    z = (rs - rn) / base.score_scale
+    chosen = base.model_copy(update={
+        "min_confidence": 0.5, "score_mid": rn, "min_word_score": wn, "max_unexplained": un,
+        "strict_min_confidence": float(1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))),
+        "strict_min_word_score": ws, "strict_max_unexplained": us,
+    })
+    return chosen, summarise(outcomes, base.strict_intents, rejection=Rejection(chosen),
+                             parse=parse)
 
 
-_WORD_GRID: Final = (-1e9, -120.0, -100.0, -90.0, -80.0, -70.0, -60.0, -50.0, -40.0, -30.0,
-                     -20.0)
-_UNEXPLAINED_GRID: Final = (1.0, 0.5, 0.35, 0.25, 0.15, 0.1, 0.05, 0.0)
-#: The thresholds :func:`tune_settings` chooses, and the values it tries.
-TUNED: Final[dict[str, tuple[float, ...]]] = {
-    "score_mid": tuple(float(x) for x in np.arange(-60.0, 10.1, 2.5)),
-    "min_word_score": _WORD_GRID,
-    "max_unexplained": _UNEXPLAINED_GRID,
-    "strict_min_confidence": (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995, 0.999,
-                              0.9999),
-    "strict_min_word_score": _WORD_GRID,
-    "strict_max_unexplained": _UNEXPLAINED_GRID,
+#: The values :func:`tune_settings` tries for each group's thresholds.
+GRID: Final[dict[str, tuple[float, ...]]] = {
+    "ratio": tuple(float(x) for x in np.arange(-40.0, 0.1, 1.0)),
+    "word": (-1e9, -80.0, -70.0, -60.0, -50.0, -45.0, -40.0, -35.0, -30.0, -25.0, -20.0,
+             -15.0, -10.0),
+    "unexplained": (1.0, 0.5, 0.35, 0.25, 0.15, 0.1, 0.05, 0.0),
 }
+#: The settings :func:`tune_settings` chooses.
+TUNED: Final = ("score_mid", "min_word_score", "max_unexplained", "strict_min_confidence",
+                "strict_min_word_score", "strict_max_unexplained")

@@ -56,7 +56,9 @@ class Recognition:
     speech the endpointer found, ``decided_s`` the end of the chunk after which the
     result was ready; ``compute_s`` is the wall time spent on that last chunk and the
     search's end (the latency after the endpoint when audio arrives in real time).
-    ``scores`` are what the rejection judged; ``frames`` counts 10 ms feature frames.
+    ``scores`` are what the rejection judged; ``frames`` counts 10 ms feature frames;
+    ``decoded`` holds both searches' paths and ``region`` the speech frames within them
+    (to score them again).
     """
 
     text: str
@@ -72,6 +74,8 @@ class Recognition:
     frames: int
     scores: Scores
     reason: str = ""
+    decoded: Decoded | None = dataclasses.field(default=None, repr=False)
+    region: tuple[int, int] = (0, 0)
 
     @property
     def waited_s(self) -> float:
@@ -350,6 +354,8 @@ class CommandRecognizer:
             frames=decoded.frames,
             scores=scores,
             reason=decision.reason,
+            decoded=decoded,
+            region=region,
         )
 
     # whole files ---------------------------------------------------------------

@@ -6,8 +6,9 @@ explains any speech at least as well as the grammar does. How much worse the gra
 path is tells how much the grammar had to force what was heard:
 
 * ``phone_ratio``: (grammar path − phone loop path) acoustic log-likelihood per frame
-  of speech (the endpointer's region), mapped to a confidence in [0, 1] by a logistic
-  curve (``score_mid`` ↦ 0.5, ``score_scale`` per logit);
+  over the endpointer's speech region (not the pre-roll or the trailing silence),
+  mapped to a confidence in [0, 1] by a logistic curve (``score_mid`` ↦ 0.5,
+  ``score_scale`` per logit);
 * ``worst_word``: the same ratio for each word of the grammar's path against the phone
   loop over that word's frames; the lowest one. A sentence that ends in a command
   word ("let's start over there") may score well as a whole and still force one word;
@@ -27,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adapters.speech.sphinx.automaton import is_filler
-from adapters.speech.sphinx.decoders import Decoded
+from adapters.speech.sphinx.decoders import Decoded, Segment
 from adapters.speech.sphinx.settings import SphinxSettings
 
 
@@ -48,20 +49,28 @@ class Scores:
         return cls(0, -math.inf, -math.inf, 1.0)
 
 
+def _per_frame(segments: tuple[Segment, ...], frames: int) -> np.ndarray:
+    """Each segment's score spread evenly over its frames, shape (frames,)."""
+    out = np.zeros(frames)
+    for seg in segments:
+        out[seg.start : seg.end + 1] = seg.score / seg.frames
+    return out
+
+
 def score(decoded: Decoded, region: tuple[int, int]) -> Scores:
     """The :class:`Scores` of ``decoded``; ``region`` is the endpointer's speech as
-    (first, end) frame indices of the decoded audio (end exclusive)."""
+    (first, end) frame indices of the decoded audio (end exclusive). The path ratio is
+    taken over the region only: the pre-roll and the trailing silence (noise, babble)
+    say nothing about the words."""
     lo, hi = region
     n = max(1, hi - lo)
     if not decoded.text or not decoded.words:
         return Scores(n, -math.inf, -math.inf, 1.0)
     frames = max(decoded.frames, max(s.end for s in decoded.words) + 1,
-                 max((s.end for s in decoded.phones), default=0) + 1)
-    loop = np.zeros(frames)
-    for p in decoded.phones:
-        loop[p.start : p.end + 1] = p.score / p.frames
-    grammar_total = sum(s.score for s in decoded.words)
-    ratio = (grammar_total - float(loop.sum())) / n
+                 max((s.end for s in decoded.phones), default=0) + 1, hi)
+    loop = _per_frame(decoded.phones, frames)
+    path = _per_frame(decoded.words, frames)
+    ratio = float(path[lo:hi].sum() - loop[lo:hi].sum()) / n
     worst = math.inf
     word_scores = []
     filler = 0

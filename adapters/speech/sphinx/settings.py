@@ -33,18 +33,18 @@ class SphinxSettings(BaseModel):
     # rejection ---------------------------------------------------------------------
     min_confidence: float = Field(default=0.5, ge=0.0, le=1.0)
     score_mid: float = Field(
-        default=-30.0,
+        default=-24.0,
         description="acoustic log-likelihood ratio per speech frame, command grammar against "
         "the free phone loop, that means confidence 0.5",
     )
     score_scale: float = Field(default=3.0, gt=0.0, description="score units per logit")
     min_word_score: float = Field(
-        default=-60.0,
+        default=-35.0,
         description="lowest log-likelihood ratio per frame of any single word against the "
         "phone loop over the same frames (a forced word in out-of-grammar speech)",
     )
     max_unexplained: float = Field(
-        default=0.35, ge=0.0, le=1.0,
+        default=0.0, ge=0.0, le=1.0,
         description="largest share of the speech explained as silence or noise after the "
         "first word",
     )
@@ -52,9 +52,11 @@ class SphinxSettings(BaseModel):
         default=STRICT_INTENTS,
         description="intents held to the strict_* thresholds (they change the lesson)",
     )
-    strict_min_confidence: float = Field(default=0.5, ge=0.0, le=1.0)
-    strict_min_word_score: float = Field(default=-60.0)
-    strict_max_unexplained: float = Field(default=0.35, ge=0.0, le=1.0)
+    # the thresholds are chosen on the tuning part of the chatter corpus by
+    # ``bench/asr.py --tune`` (docs/speech.md)
+    strict_min_confidence: float = Field(default=0.004805, ge=0.0, le=1.0)
+    strict_min_word_score: float = Field(default=-15.0)
+    strict_max_unexplained: float = Field(default=0.0, ge=0.0, le=1.0)
     # endpointing -------------------------------------------------------------------
     end_silence_s: float = Field(
         default=0.4, ge=0.03, le=2.0,
