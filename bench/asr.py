@@ -22,9 +22,10 @@ stop, done, cancel, yes, no, freeze, resume), latency after the end of speech (p
 p95; as when audio arrives in real time), real-time factor.
 
 ``--tune`` runs the *tuning* set instead (``tune.txt`` and other voices, plus two
-phrases per intent in quiet), decoded with every threshold open, and prints the thresholds that hear the most commands with at
-most 0.5 % of chatter taken as a command and 0.25 % as a strict intent (half the
-targets): that is how the defaults of :class:`SphinxSettings` were chosen.
+phrases per intent in quiet), decoded with every threshold open, and prints the
+thresholds that hear the most commands with at most 0.5 % of chatter taken as a
+command and 0.25 % as a strict intent (half the targets): that is how the defaults
+of :class:`SphinxSettings` were chosen.
 
 Targets (held-out): chatter as a command ≤ 1 %, as a strict intent ≤ 0.5 %; commands
 right ≥ 95 % with and without leading silence; latency p95 < 250 ms. Prints one line.
