@@ -315,7 +315,8 @@ def test_speech_in_stdin_adapter_runs_as_its_own_process(tmp_path: Path, port: i
     with Bus(cfg, role="daemon") as bus:
         bus.subscribe(SUFFIX_HEARD, Utterance, heard.put)
         proc = subprocess.Popen(
-            [*NAOMI, "adapter", "speech-in", "--stdin", "--config", str(cfg_path)],
+            [*NAOMI, "adapter", "speech-in", "--stdin", "--config", str(cfg_path),
+             *LENIENT_SET],
             cwd=str(REPO), env=env(), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
         )
@@ -326,7 +327,12 @@ def test_speech_in_stdin_adapter_runs_as_its_own_process(tmp_path: Path, port: i
                 assert time.monotonic() < deadline and proc.poll() is None
             proc.stdin.write(pcm)
             proc.stdin.flush()
-            msg = heard.get(timeout=60.0)
+            try:
+                msg = heard.get(timeout=60.0)
+            except queue.Empty:
+                proc.terminate()
+                out = proc.stdout.read().decode(errors="replace") if proc.stdout else ""
+                raise AssertionError(f"nothing heard; the adapter said: {out[-2000:]}") from None
             assert (msg.text, msg.source) == ("show me big wave", "pocketsphinx")
         finally:
             if proc.stdin is not None:
