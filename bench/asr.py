@@ -59,6 +59,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--misses", action="store_true", help="also list misses and false alarms")
     ap.add_argument("--cache", default=None, metavar="FILE",
                     help="decoded utterances: read when it exists, else written")
+    ap.add_argument("--conditions", default=None, metavar="C:LEAD,…",
+                    help="commands only, in these conditions (e.g. babble10:0.5,babble30:0)")
+    ap.add_argument("--detail", action="store_true",
+                    help="also print the rate per condition and voice, and the grammar's alone")
     args = ap.parse_args(argv)
     reason = espeak_missing()
     if reason is None:
@@ -85,6 +89,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     cmds = ev.command_items(commands.PHRASES["en"], 2 if args.quick else None)
     if args.quick:
         chatter = chatter[::4]
+    conditions = list(ev.COMMAND_CONDITIONS)
+    if not args.tune:
+        conditions.append(("pink20", 0.5))  # the previous benchmark's condition
+    if args.conditions:
+        conditions = [_condition(c) for c in args.conditions.split(",")]
     noises = ev.Noises([t for t, _ in ev.read_corpus(CORPUS / "babble.txt")],
                        seed=11 if args.tune else 23)
     defaults = SphinxSettings()
@@ -96,23 +105,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     cache = Path(args.cache) if args.cache else None
     if cache is not None and cache.exists():
         with cache.open("rb") as fin:
-            outcomes: list[ev.Outcome] = pickle.load(fin)
+            outcomes: list[ev.Outcome] = ev.rescore(pickle.load(fin))
     else:
         rec = CommandRecognizer(open_settings, jsgf=commands.jsgf("en"), parse_intent=parse)
         rec.setup()
         seed = 3 if args.tune else 7
-        outcomes = list(ev.decode(rec, ev.make_clips(
-            cmds, voices, ev.COMMAND_CONDITIONS, noises, seed=seed)))
-        outcomes += list(ev.decode(rec, ev.make_clips(
-            [(t, None, None) for t in chatter], voices, ev.CHATTER_CONDITIONS, noises,
-            seed=seed + 1)))
-        if args.tune:  # commands in quiet too, by a recogniser of their own
-            quiet = CommandRecognizer(open_settings, jsgf=commands.jsgf("en"),
-                                      parse_intent=parse)
-            quiet.setup()
-            outcomes += list(ev.decode(quiet, ev.make_clips(
-                ev.command_items(commands.PHRASES["en"], 2), voices,
-                [("quiet", 0.5), ("quiet", 0.0)], noises, seed=seed)))
+        outcomes = list(ev.decode(rec, ev.make_clips(cmds, voices, conditions, noises,
+                                                     seed=seed)))
+        if not args.conditions:
+            outcomes += list(ev.decode(rec, ev.make_clips(
+                [(t, None, None) for t in chatter], voices, ev.CHATTER_CONDITIONS, noises,
+                seed=seed + 1)))
         if cache is not None:
             light = [dataclasses.replace(o, clip=dataclasses.replace(o.clip, pcm=o.clip.pcm[:0]))
                      for o in outcomes]
@@ -121,34 +124,69 @@ def main(argv: Sequence[str] | None = None) -> int:
     strict = defaults.strict_intents
     chosen = defaults
     if args.tune:
-        chosen, _ = ev.tune_settings(outcomes, defaults, parse)
+        tunable = [o for o in outcomes if o.clip.intent is None
+                   or (o.clip.condition, o.clip.lead_s) in ev.COMMAND_CONDITIONS]
+        chosen, _ = ev.tune_settings(tunable, defaults, parse)
         picked = ", ".join(f"{n}={getattr(chosen, n):g}" for n in ev.TUNED)
-    rule = Rejection(chosen)
-    s = ev.summarise(outcomes, strict, rejection=rule, parse=parse)
-    by_lead = {
-        lead: ev.summarise([o for o in outcomes if o.clip.intent and o.clip.lead_s == lead],
-                           strict, rejection=rule, parse=parse)
-        for lead in sorted({c[1] for c in ev.COMMAND_CONDITIONS}, reverse=True)
-    }
+    rule, grammar_alone = Rejection(chosen), Rejection(open_settings)
+
+    def summary(condition: str | None = None, lead: float | None = None,
+                voice: str | None = None, judge: Rejection = rule) -> ev.Summary:
+        """Commands of one condition (lead, voice); everything when condition is None."""
+        keep = [o for o in outcomes if condition is None or (
+            o.clip.intent is not None and o.clip.condition == condition
+            and lead in (None, o.clip.lead_s) and voice in (None, o.clip.voice.kind))]
+        return ev.summarise(keep, strict, rejection=judge, parse=parse)
+
+    s = summary()
+    parts = []
+    for kind in dict.fromkeys(c for c, _ in conditions):
+        leads = [lead for c, lead in conditions if c == kind]
+        text = f"{_label(kind)} {100 * summary(kind).accuracy:.1f}%"
+        if len(leads) > 1:
+            text += " (" + ", ".join(f"lead {lead:g} s {100 * summary(kind, lead).accuracy:.1f}%"
+                                     for lead in leads) + ")"
+        parts.append(text)
     line = (
         f"asr ({'tuning' if args.tune else 'held-out'} set, synthetic espeak-ng speech, "
-        f"{len(voices)} voices): commands right at 20 dB babble {100 * s.accuracy:.1f}% "
-        f"({s.correct}/{s.commands}; "
-        + ", ".join(f"lead {lead:g} s {100 * b.accuracy:.1f}%" for lead, b in by_lead.items())
-        + f"), wrong {s.wrong}; chatter taken as a command {100 * s.chatter_rate:.2f}% "
-        f"({s.chatter_accepted}/{s.chatter}), as start/stop/done/cancel/yes/no/freeze/resume "
-        f"{100 * s.strict_rate:.2f}%; latency after speech p50 {s.latency_ms(50):.0f} ms "
-        f"p95 {s.latency_ms(95):.0f} ms; RTF {s.rtf:.3f}"
+        f"{len(voices)} voices): commands right: " + "; ".join(parts)
+        + f"; all {100 * s.accuracy:.1f}% ({s.correct}/{s.commands}), wrong {s.wrong}"
     )
+    if s.chatter:
+        line += (f"; chatter taken as a command {100 * s.chatter_rate:.2f}% "
+                 f"({s.chatter_accepted}/{s.chatter}), as start/stop/done/cancel/yes/no/"
+                 f"freeze/resume {100 * s.strict_rate:.2f}%")
+    line += (f"; latency after speech p50 {s.latency_ms(50):.0f} ms "
+             f"p95 {s.latency_ms(95):.0f} ms; RTF {s.rtf:.3f}")
     if args.tune:
         line += f"; chosen: {picked}"
     print(line)
+    if args.detail:  # per condition, lead and voice: with the thresholds / grammar alone
+        for kind, lead in conditions:
+            for voice in voices:
+                b = summary(kind, lead, voice.kind)
+                g = summary(kind, lead, voice.kind, grammar_alone)
+                print(f"  {_label(kind)} lead {lead:g} s {voice.kind}: right "
+                      f"{100 * b.accuracy:.1f}% (grammar alone {100 * g.accuracy:.1f}%) "
+                      f"of {b.commands}")
     if args.misses:
         for m in s.missed:
             print("  missed", m)
         for f in s.false_alarms:
             print("  false alarm", f)
     return 0
+
+
+def _condition(text: str) -> tuple[str, float]:
+    """``babble20:0.5`` → (``babble20``, 0.5) (condition, leading silence)."""
+    cond, _, lead = text.partition(":")
+    ev.parse_condition(cond)
+    return cond, float(lead or 0.5)
+
+
+def _label(kind: str) -> str:
+    noise, snr = ev.parse_condition(kind)
+    return "quiet" if snr is None else f"{noise} {snr:g} dB"
 
 
 if __name__ == "__main__":

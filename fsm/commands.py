@@ -13,7 +13,9 @@ table once leading vocatives/fillers ("hello robot", "please", "ok", "nao", "ol�
 "por favor", …) and trailing fillers ("please", "now", "por favor", "agora", …) are
 removed. Phrases with a slot (``{name}``) take the rest of the clause as the argument
 ("call it Big Wave!" → ``Intent("name", "Big Wave")``; a leading article is dropped:
-"show me the airplane" → ``"airplane"``). Arbitrary words give ``None``.
+"show me the airplane" → ``"airplane"``), unless it cannot be a name: it begins with a
+word of :data:`NOT_NAME_WORDS` ("show me your hands", "name it after me") or the clause
+is an idiom of :data:`SLOT_IDIOMS` ("call it a day"). Arbitrary words give ``None``.
 
 When several clauses match ("no, stop", "yes, call it big wave") safety wins first
 (``freeze`` anywhere), then the last command that is not a bare yes/no, then the last
@@ -319,6 +321,33 @@ ARTICLES: Final[Mapping[str, tuple[str, ...]]] = {
     "pt": ("o", "a", "os", "as", "um", "uma"),
 }
 
+#: Words that cannot begin a movement name: a slot phrase whose argument starts with one
+#: is everyday talk ("show me your hands", "name it after me", "mostra-me isso"), not a
+#: command. Pronouns, possessives, demonstratives, question words, prepositions.
+NOT_NAME_WORDS: Final[Mapping[str, tuple[str, ...]]] = {
+    "en": (
+        "me", "you", "your", "yours", "my", "mine", "our", "ours", "his", "her", "hers",
+        "their", "theirs", "him", "us", "them", "it", "its", "this", "that", "these",
+        "those", "how", "what", "whatever", "where", "when", "why", "who", "which", "after",
+        "before", "about", "for", "with", "to", "at", "on", "in", "off", "up", "out",
+        "again", "some", "something", "anything", "everything", "nothing", "same",
+        "more", "another",
+    ),
+    "pt": (
+        "me", "te", "nos", "vos", "lhe", "lhes", "eu", "tu", "ele", "ela", "eles", "elas",
+        "meu", "minha", "teu", "tua", "seu", "sua", "nosso", "nossa", "isso", "isto",
+        "aquilo", "como", "que", "onde", "quando", "porque", "quem", "qual", "depois",
+        "antes", "outra", "outro", "mais",
+    ),
+}
+
+#: Whole clauses that a slot phrase would take, but are idioms (after fillers).
+SLOT_IDIOMS: Final[Mapping[str, tuple[str, ...]]] = {
+    "en": ("call it a day", "call it a night", "call it quits", "call it even",
+           "call it a draw", "let's call it a day", "lets call it a day"),
+    "pt": (),
+}
+
 #: Names a speech recogniser may hear in a ``{name}`` slot besides the movements it is
 #: told about (a grammar-constrained recogniser needs a closed list; typed names are free).
 SLOT_NAMES: Final[Mapping[str, tuple[str, ...]]] = {
@@ -561,6 +590,8 @@ class _Grammar:
             {_key(f) for lang in languages for f in TRAILING_FILLERS[lang]}, key=len, reverse=True
         )
         self.articles = {_key(a) for lang in languages for a in ARTICLES[lang]}
+        self.not_names = {_fold(w) for lang in languages for w in NOT_NAME_WORDS[lang]}
+        self.idioms = {_key(i) for lang in languages for i in SLOT_IDIOMS[lang]}
         self.freeze = sorted(
             (k for k, (intent, _) in self.fixed.items() if intent == "freeze"),
             key=len,
@@ -602,6 +633,8 @@ class _Grammar:
                     return Intent(fixed[0], None, fixed[1])
         core = self._strip(self._strip(toks, self.lead, leading=True), self.trail, leading=False)
         words = tuple(n for n, _ in core)
+        if words in self.idioms:
+            return None
         for prefix, intent, lang in self.slots:
             n = len(prefix)
             if words[:n] != prefix:
@@ -609,8 +642,10 @@ class _Grammar:
             arg = core[n:]
             if arg and (arg[0][0],) in self.articles:
                 arg = arg[1:]
-            if not arg or len(arg) > MAX_NAME_WORDS:
-                return None  # "show me" alone: no shorter prefix ("show") may take "me"
+            if not arg or len(arg) > MAX_NAME_WORDS or arg[0][0] in self.not_names:
+                # "show me" alone: no shorter prefix ("show") may take "me"; "show me your
+                # hands": no name
+                return None
             return Intent(intent, " ".join(orig for _, orig in arg), lang)
         return None
 

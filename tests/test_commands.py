@@ -202,6 +202,28 @@ def test_nothing_in_the_grammar_gives_none() -> None:
         assert parse(text, langs) is None, text
 
 
+def test_idioms_and_implausible_names_are_no_slot_command() -> None:
+    """A slot takes a name, not any words: idioms and arguments that begin with a
+    pronoun, a possessive, a question word or a preposition are everyday talk."""
+    for text in (
+        "show me your hands", "show me how", "show me what you got", "show me my picture",
+        "call it a day", "let's call it a day", "call it quits", "call it even",
+        "name it after me", "name it whatever you like", "let me see that", "do the same",
+        "let me see it", "do it again", "mostra-me isso", "mostra-me como", "faz isso",
+        "chama-lhe o que quiseres", "quero ver-te",
+    ):
+        assert parse(text) is None, text
+    # names still go through, in both languages, articles dropped, unknown ones too (the
+    # robot then says it does not know them)
+    assert parse("show me your favourite") is None
+    assert parse("show me the airplane") == Intent("show", "airplane")
+    assert parse("show me tango") == Intent("show", "tango")
+    assert parse("call it a big wave") == Intent("name", "big wave")
+    assert parse("call it daisy") == Intent("name", "daisy")
+    assert parse("mostra-me o avião") == Intent("show", "avião", "pt")
+    assert parse("chama-lhe onda grande") == Intent("name", "onda grande", "pt")
+
+
 def test_languages_restrict_the_grammar() -> None:
     assert parse("começa", ("en",)) is None
     assert parse("start", ("pt",)) is None

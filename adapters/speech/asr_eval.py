@@ -3,7 +3,9 @@
 Used by ``bench/asr.py`` (the whole corpus) and the audio tests (a few dozen clips).
 A *clip* is one utterance spoken by an espeak-ng :class:`~adapters.speech.synthetic.Voice`
 in one *condition*: ``babble20`` (babble of six other talkers at 20 dB SNR over the
-whole clip) or ``quiet`` (only a microphone's self-noise, 50 dB under the speech),
+whole clip; ``babble10``, ``pink20``, ``white20``: other noises and SNRs, see
+:func:`parse_condition`) or ``quiet`` (only a microphone's self-noise, 50 dB under the
+speech),
 with 0.5 s of leading silence or none (``lead_s`` 0: speech at the first sample, the
 noise too). Every clip also gets the self-noise and a random level (peak −20 to −3
 dBFS). Commands are the grammar's phrases (slot phrases with :data:`SLOT_EXAMPLES`);
@@ -14,6 +16,7 @@ Nothing here imports the application: the phrase table and the parser are argume
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -26,7 +29,7 @@ import numpy as np
 from adapters.speech import synthetic as syn
 from adapters.speech.sphinx.audio import SAMPLE_RATE
 from adapters.speech.sphinx.recognizer import CommandRecognizer, Recognition
-from adapters.speech.sphinx.rejection import Rejection
+from adapters.speech.sphinx.rejection import Rejection, score
 from adapters.speech.sphinx.settings import SphinxSettings
 
 #: Voices the thresholds are chosen with (male, female, child-like pitch).
@@ -49,8 +52,10 @@ BABBLE_VOICES: Final = (
     syn.Voice("en-us+f5", 175, 65, "female"),
 )
 SLOT_EXAMPLES: Final = ("big wave", "airplane")
-#: (condition, leading silence) of each kind of clip.
-COMMAND_CONDITIONS: Final = (("babble20", 0.5), ("babble20", 0.0))
+#: (condition, leading silence) of each kind of clip: commands in quiet and in babble,
+#: with 0.5 s of leading silence and with none; chatter in babble and in quiet.
+COMMAND_CONDITIONS: Final = (("quiet", 0.5), ("quiet", 0.0), ("babble20", 0.5),
+                             ("babble20", 0.0))
 CHATTER_CONDITIONS: Final = (("babble20", 0.5), ("quiet", 0.5))
 SNR_DB: Final = 20.0
 SELF_NOISE_DB: Final = 50.0
@@ -115,11 +120,42 @@ class Clip:
 
 class Noises:
     """The noise tracks: babble of :data:`BABBLE_VOICES` saying ``babble_sentences``,
-    and white self-noise; ``seed`` makes them repeatable."""
+    white noise (also the self-noise) and pink noise (power falling 3 dB an octave, as
+    the previous benchmark's), 60 s each at 16 kHz; ``seed`` makes them repeatable."""
 
     def __init__(self, babble_sentences: Sequence[str], seed: int = 1) -> None:
         self.babble = syn.babble(babble_sentences, BABBLE_VOICES, 60.0, talkers=6, seed=seed)
         self.white = np.random.default_rng(seed + 1).normal(0.0, 0.1, 60 * SAMPLE_RATE)
+        self.pink = pink_noise(60 * SAMPLE_RATE, np.random.default_rng(seed + 2))
+
+    def track(self, kind: str) -> np.ndarray:
+        """The track of a condition's noise kind (``babble``, ``white``, ``pink``)."""
+        if kind not in ("babble", "white", "pink"):
+            raise ValueError(f"unknown noise {kind!r}; expected babble, white or pink")
+        track: np.ndarray = getattr(self, kind)
+        return track
+
+
+def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` samples of pink noise (power spectral density ∝ 1/f above 20 Hz), RMS 0.1."""
+    spectrum = np.fft.rfft(rng.normal(0.0, 1.0, n))
+    f = np.fft.rfftfreq(n, 1.0 / SAMPLE_RATE)
+    spectrum /= np.sqrt(np.maximum(f, 20.0))
+    x = np.fft.irfft(spectrum, n)
+    out: np.ndarray = 0.1 * x / (np.sqrt(np.mean(x**2)) + 1e-12)
+    return out
+
+
+def parse_condition(condition: str) -> tuple[str, float | None]:
+    """``quiet`` → (``quiet``, None); ``babble20`` → (``babble``, 20.0): a noise kind of
+    :class:`Noises` and its SNR in dB (``pink10``, ``white20``, ``babble15``, …)."""
+    if condition == "quiet":
+        return "quiet", None
+    for kind in ("babble", "pink", "white"):
+        rest = condition[len(kind):]
+        if condition.startswith(kind) and rest.lstrip("-").isdigit():
+            return kind, float(rest)
+    raise ValueError(f"unknown condition {condition!r}; expected quiet, babble20, pink20, …")
 
 
 def make_clips(
@@ -136,12 +172,11 @@ def make_clips(
                                      snr_db=SELF_NOISE_DB, peak_dbfs=0.0, rng=rng)
                 x = self_noise.pcm.astype(np.float64) / 32768.0
                 peak = float(rng.uniform(-20.0, -3.0))
-                if condition == "babble20":
-                    m = syn.mix(speech, lead_s=lead, tail_s=TAIL_S, noise=noises.babble,
-                                snr_db=SNR_DB, peak_dbfs=0.0, rng=rng)
+                kind, snr = parse_condition(condition)
+                if snr is not None:
+                    m = syn.mix(speech, lead_s=lead, tail_s=TAIL_S, noise=noises.track(kind),
+                                snr_db=snr, peak_dbfs=0.0, rng=rng)
                     x = x + m.pcm.astype(np.float64) / 32768.0 - _padded(speech, lead)
-                elif condition != "quiet":
-                    raise ValueError(f"unknown condition {condition!r}")
                 scale = 10 ** (peak / 20.0)
                 pcm = np.clip(np.round(x * scale * 32767.0), -32768, 32767).astype(np.int16)
                 start = self_noise.speech_start
@@ -178,6 +213,21 @@ class Outcome:
             if rejection.decide(r.hypothesis, intent, r.scores).accepted:
                 out.append((intent, r))
         return out
+
+
+def rescore(outcomes: Iterable[Outcome]) -> list[Outcome]:
+    """``outcomes`` with every utterance's scores computed again from its decoded paths
+    and levels (:func:`~adapters.speech.sphinx.rejection.score`: kept decodes judged by
+    the scoring of now)."""
+    out = []
+    for o in outcomes:
+        results = [
+            dataclasses.replace(r, scores=score(r.decoded, r.levels))
+            if r.decoded is not None and r.hypothesis else r
+            for r in o.results
+        ]
+        out.append(Outcome(o.clip, results, o.wall_s))
+    return out
 
 
 def decode(rec: CommandRecognizer, clips: Iterable[Clip]) -> Iterator[Outcome]:

@@ -56,6 +56,14 @@ COLD_PERCENTILE: Final = 10.0
 QUIET_HEADROOM_DB: Final = 3.0
 COLD_MIN_FRAMES: Final = 10
 COLD_WINDOW_FRAMES: Final = 300
+#: Within an utterance a frame is speech when it is ``energy_margin_db`` over the floor,
+#: with two bounds relative to the loudest frame of the utterance so far: while the floor
+#: is not settled (it may come from speech) a frame within COLD_PEAK_DROP_DB of the peak
+#: is speech in any case; once it is (a quiet room's floor is far under any voice) a frame
+#: more than TAIL_PEAK_DROP_DB under the peak is silence in any case (the faint decay
+#: of the last word).
+COLD_PEAK_DROP_DB: Final = 25.0
+TAIL_PEAK_DROP_DB: Final = 40.0
 
 
 @dataclass(frozen=True)
@@ -91,7 +99,7 @@ class NoiseFloor:
     module docstring); NaN before :data:`COLD_MIN_FRAMES` frames were heard."""
 
     def __init__(self, window_s: float, onset_margin_db: float) -> None:
-        self._noise: collections.deque[float] = collections.deque(
+        self._noise: collections.deque[tuple[int, float]] = collections.deque(
             maxlen=max(MIN_NOISE_FRAMES, round(window_s / FRAME_S))
         )
         self._all: collections.deque[float] = collections.deque(maxlen=COLD_WINDOW_FRAMES)
@@ -105,16 +113,26 @@ class NoiseFloor:
         self._all.append(level)
         self._stale = True
 
-    def learn(self, level: float, *, force: bool = False) -> None:
-        """A frame heard outside an utterance: noise, unless it is louder than the floor
-        plus the onset margin (speech that did not open an utterance yet) or the floor
-        is not known yet; ``force``: noise in any case."""
+    def learn(self, level: float, *, sample: int = -1, force: bool = False) -> None:
+        """A frame heard outside an utterance (``sample``: its position in the stream):
+        noise, unless it is louder than the floor plus the onset margin (speech that did
+        not open an utterance yet) or the floor is not known yet; ``force``: noise in any
+        case."""
         if not force:
             floor = self.value
             if math.isnan(floor) or level > floor + self._margin:
                 return
-        self._noise.append(level)
+        self._noise.append((sample, level))
         self._stale = True
+
+    def forget_since(self, sample: int) -> None:
+        """Frames learned from ``sample`` on were speech after all (an onset found when
+        the ring was judged again): they are not noise."""
+        kept = [(s, lv) for s, lv in self._noise if s < sample]
+        if len(kept) != len(self._noise):
+            self._noise.clear()
+            self._noise.extend(kept)
+            self._stale = True
 
     @property
     def settled(self) -> bool:
@@ -126,7 +144,7 @@ class NoiseFloor:
         if self._stale:
             values = []
             if self.settled:
-                values.append(float(np.percentile(np.fromiter(self._noise, float),
+                values.append(float(np.percentile([lv for _, lv in self._noise],
                                                   FLOOR_PERCENTILE)))
             if len(self._all) >= COLD_MIN_FRAMES:
                 values.append(float(np.percentile(np.fromiter(self._all, float),
@@ -169,6 +187,7 @@ class Endpointer:
         self.speech_end = 0  # stream sample after its last speech frame
         self.last_end = 0  # stream sample where the previous utterance ended
         self._judged = math.nan  # the lowest floor the ring has been judged against
+        self._peak = -math.inf  # the loudest frame of the utterance in progress
 
     # levels --------------------------------------------------------------------
 
@@ -181,6 +200,20 @@ class Endpointer:
         floor = self.floor.value
         return not math.isnan(floor) and level > floor + margin
 
+    def _speech(self, level: float) -> bool:
+        """Whether a frame of the utterance in progress is speech: over the floor plus
+        ``energy_margin_db``, bounded by the utterance's peak (see
+        :data:`COLD_PEAK_DROP_DB`, :data:`TAIL_PEAK_DROP_DB`)."""
+        floor = self.floor.value
+        if math.isnan(floor):
+            return level > self._peak - COLD_PEAK_DROP_DB
+        threshold = floor + self.energy_margin_db
+        if self.floor.settled:
+            threshold = max(threshold, self._peak - TAIL_PEAK_DROP_DB)
+        else:
+            threshold = min(threshold, self._peak - COLD_PEAK_DROP_DB)
+        return level > threshold
+
     # frames --------------------------------------------------------------------
 
     def hold(self, pcm: bytes) -> None:
@@ -192,7 +225,8 @@ class Endpointer:
         """One frame (:data:`FRAME_BYTES` bytes) of the stream."""
         frame = self._push(pcm, held=False)
         if self.in_utterance:
-            speech = self._over(frame.level, self.energy_margin_db)
+            self._peak = max(self._peak, frame.level)
+            speech = self._speech(frame.level)
             self._silent.append(not speech)
             self._levels.append(frame.level)
             if speech:
@@ -201,7 +235,7 @@ class Endpointer:
         onset = self._onset()
         if onset is not None:
             return self._open(onset)
-        self.floor.learn(frame.level)
+        self.floor.learn(frame.level, sample=frame.sample)
         return None
 
     def _onset(self) -> int | None:
@@ -235,7 +269,10 @@ class Endpointer:
         return frame
 
     def _open(self, onset: int) -> Opened:
-        first = max(self.last_end, onset - self.preroll)
+        self.floor.forget_since(onset)
+        # Before the floor is settled the onset may be late (the floor came from speech):
+        # everything since the previous utterance is decoded.
+        first = max(self.last_end, onset - self.preroll) if self.floor.settled else self.last_end
         frames = [f for f in self._ring if f.sample >= first]
         quiet_held = [i for i, f in enumerate(frames) if f.held and f.sample < onset
                       and not self._over(f.level, self.energy_margin_db)]
@@ -244,14 +281,20 @@ class Endpointer:
         self.in_utterance = True
         self.onset = onset
         self.first = frames[0].sample if frames else onset
+        self._peak = max((f.level for f in frames), default=-math.inf)
         self._silent.clear()
-        self._silent.extend(not self._over(f.level, self.energy_margin_db)
-                            for f in frames if f.sample >= onset)
+        self._silent.extend(not self._speech(f.level) for f in frames if f.sample >= onset)
         self._levels = [f.level for f in frames]
         self.speech_end = self.samples
         return Opened(tuple(frames), onset)
 
     # the utterance in progress -------------------------------------------------
+
+    @property
+    def levels(self) -> list[float]:
+        """The level of each frame of the utterance in progress, from its first decoded
+        sample on (dB re 1 LSB², smoothed)."""
+        return list(self._levels)
 
     def quiet_for(self, seconds: float) -> bool:
         """Whether ``end_ratio`` of the last ``seconds`` of the utterance were quiet."""

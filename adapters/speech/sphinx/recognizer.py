@@ -57,8 +57,8 @@ class Recognition:
     result was ready; ``compute_s`` is the wall time spent on that last chunk and the
     search's end (the latency after the endpoint when audio arrives in real time).
     ``scores`` are what the rejection judged; ``frames`` counts 10 ms feature frames;
-    ``decoded`` holds both searches' paths and ``region`` the speech frames within them
-    (to score them again).
+    ``decoded`` holds both searches' paths, ``region`` the endpointer's speech frames
+    within them and ``levels`` the level of each of their frames (to score them again).
     """
 
     text: str
@@ -76,6 +76,7 @@ class Recognition:
     reason: str = ""
     decoded: Decoded | None = dataclasses.field(default=None, repr=False)
     region: tuple[int, int] = (0, 0)
+    levels: tuple[float, ...] = dataclasses.field(default=(), repr=False)
 
     @property
     def waited_s(self) -> float:
@@ -275,8 +276,10 @@ class CommandRecognizer:
                 GrammarState.EXTENDABLE: s.prefix_silence_s,
             }.get(status, s.end_silence_s)
         else:  # speech from the start of the stream: the floor may still be too high, a
-            # dip inside a word may look like silence
-            need = s.prefix_silence_s if status == GrammarState.COMPLETE else s.end_silence_s
+            # dip inside a word may look like silence, so a whole command waits longer
+            need = (s.prefix_silence_s
+                    if status in (GrammarState.COMPLETE, GrammarState.EXTENDABLE)
+                    else s.end_silence_s)
         if self._ep.quiet_for(need):
             return self._end(t0)
         return None
@@ -324,17 +327,19 @@ class CommandRecognizer:
         self._audio = bytearray()
         self._decoded += 1
         first, onset, speech_end = ep.first, ep.onset, max(ep.speech_end, ep.onset)
+        levels = tuple(ep.levels)
         ep.close(learn=learn)
         region = (round((onset - first) / FRAME_SAMPLES),
                   round((speech_end - first) / FRAME_SAMPLES))
-        return self._judge(decoded, region, onset, speech_end, t0)
+        return self._judge(decoded, region=region, levels=levels, onset=onset,
+                           speech_end=speech_end, t0=t0)
 
     def _judge(
-        self, decoded: Decoded, region: tuple[int, int], onset: int, speech_end: int,
-        t0: float,
+        self, decoded: Decoded, *, region: tuple[int, int], levels: tuple[float, ...],
+        onset: int, speech_end: int, t0: float,
     ) -> Recognition:
         text = " ".join(w for w in decoded.text.split() if not is_filler(w))
-        scores = score(decoded, region) if text else Scores.empty()
+        scores = score(decoded, levels) if text else Scores.empty()
         intent, argument = self._parse(text) if (self._parse and text) else (None, None)
         if self._parse is None and text:
             intent = text  # no parser: the phrase itself
@@ -356,6 +361,7 @@ class CommandRecognizer:
             reason=decision.reason,
             decoded=decoded,
             region=region,
+            levels=levels,
         )
 
     # whole files ---------------------------------------------------------------

@@ -6,15 +6,17 @@ explains any speech at least as well as the grammar does. How much worse the gra
 path is tells how much the grammar had to force what was heard:
 
 * ``phone_ratio``: (grammar path − phone loop path) acoustic log-likelihood per frame
-  over the endpointer's speech region (not the pre-roll or the trailing silence),
-  mapped to a confidence in [0, 1] by a logistic curve (``score_mid`` ↦ 0.5,
-  ``score_scale`` per logit);
+  over the frames of the grammar's words (first word to last: not the pre-roll, the
+  silences around the command or the noise they hold), mapped to a confidence in
+  [0, 1] by a logistic curve (``score_mid`` ↦ 0.5, ``score_scale`` per logit);
 * ``worst_word``: the same ratio for each word of the grammar's path against the phone
   loop over that word's frames; the lowest one. A sentence that ends in a command
   word ("let's start over there") may score well as a whole and still force one word;
-* ``unexplained``: the share of the speech region, after the first word, that the
-  search explained as silence or noise: out-of-grammar speech hides there ("please give
-  me the red crayon" → "freeze" then a second of "silence").
+* ``unexplained``: the share of the utterance's loud frames (within :data:`LOUD_DB` of
+  its loudest: the speaker's voice, not the babble under it or the faint end of a
+  word), from the first word on, that the search explained as silence or noise:
+  out-of-grammar speech hides there ("please give me the red crayon" → "freeze" then a
+  second of "silence").
 
 An utterance is accepted when its words parse to an intent and all three pass their
 thresholds; the intents that change the lesson (``strict_intents``) have their own.
@@ -23,7 +25,9 @@ thresholds; the intents that change the lesson (``strict_intents``) have their o
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 
@@ -35,7 +39,7 @@ from adapters.speech.sphinx.settings import SphinxSettings
 @dataclass(frozen=True)
 class Scores:
     """What the rejection judges (see the module docstring). ``speech_frames`` is the
-    length of the speech region (10 ms frames); ``word_scores`` holds (word, ratio) for
+    length of the words' span (10 ms frames); ``word_scores`` holds (word, ratio) for
     each word of the grammar's path."""
 
     speech_frames: int
@@ -57,37 +61,48 @@ def _per_frame(segments: tuple[Segment, ...], frames: int) -> np.ndarray:
     return out
 
 
-def score(decoded: Decoded, region: tuple[int, int]) -> Scores:
-    """The :class:`Scores` of ``decoded``; ``region`` is the endpointer's speech as
-    (first, end) frame indices of the decoded audio (end exclusive). The path ratio is
-    taken over the region only: the pre-roll and the trailing silence (noise, babble)
-    say nothing about the words."""
-    lo, hi = region
-    n = max(1, hi - lo)
+#: A frame is *loud* when its level is within this many dB of the utterance's loudest
+#: frame: the speaker's own voice, not the babble 20 dB under it nor the faint decay of
+#: the last word (which a grammar rightly calls silence).
+LOUD_DB: Final = 20.0
+
+
+def score(decoded: Decoded, levels: Sequence[float]) -> Scores:
+    """The :class:`Scores` of ``decoded``; ``levels`` are the frame levels (dB) of the
+    decoded audio, frame by frame from its first sample (10 ms frames; a few more or
+    fewer frames than the decoder counted are fine).
+
+    The ratios are taken over the frames the grammar's path gives to words, from its
+    first word to its last (the pre-roll, the silences around the command and whatever
+    noise they hold say nothing about the words); ``unexplained`` is the share of the
+    loud frames (:data:`LOUD_DB`) of the whole audio that the path explains as silence
+    or noise after its first word began: speech the grammar had no words for."""
     if not decoded.text or not decoded.words:
-        return Scores(n, -math.inf, -math.inf, 1.0)
+        return Scores.empty()
+    spoken = [s for s in decoded.words if not is_filler(s.word)]
+    if not spoken:
+        return Scores.empty()
     frames = max(decoded.frames, max(s.end for s in decoded.words) + 1,
-                 max((s.end for s in decoded.phones), default=0) + 1, hi)
+                 max((s.end for s in decoded.phones), default=0) + 1, len(levels))
     loop = _per_frame(decoded.phones, frames)
     path = _per_frame(decoded.words, frames)
+    lo, hi = spoken[0].start, spoken[-1].end + 1
+    n = max(1, hi - lo)
     ratio = float(path[lo:hi].sum() - loop[lo:hi].sum()) / n
-    worst = math.inf
-    word_scores = []
-    filler = 0
-    seen_word = False
+    word_scores = tuple(
+        (s.word, round((s.score - float(loop[s.start : s.end + 1].sum())) / s.frames, 2))
+        for s in spoken
+    )
+    worst = min(r for _, r in word_scores)
+    lv = np.full(frames, -np.inf)
+    lv[: min(frames, len(levels))] = np.asarray(levels, dtype=float)[:frames]
+    loud = lv > (np.max(lv) - LOUD_DB if lv.size and np.isfinite(np.max(lv)) else np.inf)
+    silent = np.zeros(frames, dtype=bool)
     for s in decoded.words:
-        if is_filler(s.word):
-            if seen_word:  # leading silence is the endpointer's business
-                first, last = max(s.start, lo), min(s.end, hi - 1)
-                filler += max(0, last - first + 1)
-            continue
-        seen_word = True
-        r = (s.score - float(loop[s.start : s.end + 1].sum())) / s.frames
-        word_scores.append((s.word, round(r, 2)))
-        worst = min(worst, r)
-    if not seen_word:
-        return Scores(n, ratio, -math.inf, 1.0)
-    return Scores(n, ratio, worst, filler / n, tuple(word_scores))
+        if is_filler(s.word) and s.end >= lo:
+            silent[max(s.start, lo) : s.end + 1] = True
+    unexplained = float(np.sum(loud & silent)) / max(1, int(np.sum(loud)))
+    return Scores(n, ratio, worst, unexplained, word_scores)
 
 
 @dataclass(frozen=True)

@@ -84,7 +84,7 @@ class SphinxSettings(BaseModel):
         default=2.0, ge=0.1, le=60.0, description="recent non-speech audio the floor is taken from"
     )
     preroll_s: float = Field(
-        default=0.5, ge=0.0, le=1.0,
+        default=0.2, ge=0.0, le=1.0,
         description="audio before the detected onset also decoded (soft onsets such as s)",
     )
     max_utterance_s: float = Field(default=10.0, gt=0.5, le=60.0)
