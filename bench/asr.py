@@ -4,8 +4,9 @@ The audio is synthetic speech (espeak-ng; three voices per set: male, female, ch
 pitch, each at its own speed), built by :mod:`adapters.speech.asr_eval`:
 
 * commands: every English phrase of ``fsm/commands.py`` (slot phrases with "big wave"
-  and "airplane"), in babble of six other talkers at 20 dB SNR, with 0.5 s of leading
-  silence and with none (speech at the first sample);
+  and "airplane"), in quiet and in babble of six other talkers at 20 dB SNR, each with
+  0.5 s of leading silence and with none (speech at the first sample), and in pink
+  noise at 20 dB (the previous benchmark's condition);
 * chatter: the held-out part of the corpus (``tests/data/chatter/heldout.txt``:
   everyday sentences of a therapy session, none of them a command), in the same babble
   and in quiet.
@@ -21,16 +22,18 @@ wrong commands, chatter taken as a command and as one of the strict intents (sta
 stop, done, cancel, yes, no, freeze, resume), latency after the end of speech (p50,
 p95; as when audio arrives in real time), real-time factor.
 
-``--tune`` runs the *tuning* set instead (``tune.txt`` and other voices, plus two
-phrases per intent in quiet), decoded with every threshold open, and prints the
+``--tune`` runs the *tuning* set instead (``tune.txt`` and other voices; commands in
+quiet and babble), decoded with every threshold open, fits the confidence's curve
+(:func:`~adapters.speech.asr_eval.fit_weights`) and prints it with the two confidence
 thresholds that hear the most commands with at most 0.5 % of chatter taken as a
-command and 0.25 % as a strict intent (half the targets): that is how the defaults
-of :class:`SphinxSettings` were chosen.
+command and 0.25 % as a strict intent (half the targets): that is how the defaults of
+:class:`SphinxSettings` were chosen.
 
 Targets (held-out): chatter as a command ≤ 1 %, as a strict intent ≤ 0.5 %; commands
 right ≥ 95 % with and without leading silence; latency p95 < 250 ms. Prints one line.
 
-    .venv/bin/python bench/asr.py [--tune] [--quick] [--misses] [--cache FILE]
+    .venv/bin/python bench/asr.py [--tune] [--quick] [--misses] [--cache FILE[,FILE…]]
+        [--conditions C:LEAD,…] [--detail]
 """
 
 from __future__ import annotations
@@ -57,10 +60,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--tune", action="store_true", help="choose the thresholds (tuning set)")
     ap.add_argument("--quick", action="store_true", help="two phrases per intent, 1/4 chatter")
     ap.add_argument("--misses", action="store_true", help="also list misses and false alarms")
-    ap.add_argument("--cache", default=None, metavar="FILE",
-                    help="decoded utterances: read when it exists, else written")
+    ap.add_argument("--cache", default=None, metavar="FILE[,FILE…]",
+                    help="decoded utterances: read when it exists, else written; several "
+                    "files (decoded by runs with other --conditions) are read together")
     ap.add_argument("--conditions", default=None, metavar="C:LEAD,…",
-                    help="commands only, in these conditions (e.g. babble10:0.5,babble30:0)")
+                    help="commands only, in these conditions (e.g. babble10:0.5,babble30:0); "
+                    "'chatter' among them: the chatter too")
     ap.add_argument("--detail", action="store_true",
                     help="also print the rate per condition and voice, and the grammar's alone")
     args = ap.parse_args(argv)
@@ -92,27 +97,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     conditions = list(ev.COMMAND_CONDITIONS)
     if not args.tune:
         conditions.append(("pink20", 0.5))  # the previous benchmark's condition
+    with_chatter = True
     if args.conditions:
-        conditions = [_condition(c) for c in args.conditions.split(",")]
+        names = args.conditions.split(",")
+        with_chatter = "chatter" in names
+        conditions = [_condition(c) for c in names if c != "chatter"]
     noises = ev.Noises([t for t, _ in ev.read_corpus(CORPUS / "babble.txt")],
                        seed=11 if args.tune else 23)
     defaults = SphinxSettings()
     open_settings = defaults.model_copy(update={
-        "min_confidence": 0.5, "score_mid": -1e6, "min_word_score": -1e12,
+        "min_confidence": 0.0, "score_mid": -1e6, "min_word_score": -1e12,
         "max_unexplained": 1.0, "strict_min_confidence": 0.0,
         "strict_min_word_score": -1e12, "strict_max_unexplained": 1.0,
     })
-    cache = Path(args.cache) if args.cache else None
-    if cache is not None and cache.exists():
-        with cache.open("rb") as fin:
-            outcomes: list[ev.Outcome] = ev.rescore(pickle.load(fin))
+    caches = [Path(c) for c in args.cache.split(",")] if args.cache else []
+    cache = caches[0] if len(caches) == 1 else None
+    if len(caches) > 1 and not all(c.exists() for c in caches):
+        ap.error("--cache: several files are only read, and one is missing: "
+                 + ", ".join(str(c) for c in caches if not c.exists()))
+    if caches and all(c.exists() for c in caches):
+        outcomes: list[ev.Outcome] = []
+        phone_count = ev.dictionary_phone_count(defaults)
+        for c in caches:
+            with c.open("rb") as fin:
+                outcomes += ev.rescore(pickle.load(fin), phone_count)
     else:
         rec = CommandRecognizer(open_settings, jsgf=commands.jsgf("en"), parse_intent=parse)
         rec.setup()
         seed = 3 if args.tune else 7
         outcomes = list(ev.decode(rec, ev.make_clips(cmds, voices, conditions, noises,
                                                      seed=seed)))
-        if not args.conditions:
+        if with_chatter:
             outcomes += list(ev.decode(rec, ev.make_clips(
                 [(t, None, None) for t in chatter], voices, ev.CHATTER_CONDITIONS, noises,
                 seed=seed + 1)))
@@ -127,7 +142,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         tunable = [o for o in outcomes if o.clip.intent is None
                    or (o.clip.condition, o.clip.lead_s) in ev.COMMAND_CONDITIONS]
         chosen, _ = ev.tune_settings(tunable, defaults, parse)
-        picked = ", ".join(f"{n}={getattr(chosen, n):g}" for n in ev.TUNED)
+        picked = ", ".join(f"{n}={_value(getattr(chosen, n))}" for n in ev.TUNED)
     rule, grammar_alone = Rejection(chosen), Rejection(open_settings)
 
     def summary(condition: str | None = None, lead: float | None = None,
@@ -147,11 +162,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             text += " (" + ", ".join(f"lead {lead:g} s {100 * summary(kind, lead).accuracy:.1f}%"
                                      for lead in leads) + ")"
         parts.append(text)
-    line = (
-        f"asr ({'tuning' if args.tune else 'held-out'} set, synthetic espeak-ng speech, "
-        f"{len(voices)} voices): commands right: " + "; ".join(parts)
-        + f"; all {100 * s.accuracy:.1f}% ({s.correct}/{s.commands}), wrong {s.wrong}"
-    )
+    line = (f"asr ({'tuning' if args.tune else 'held-out'} set, synthetic espeak-ng speech, "
+            f"{len(voices)} voices)")
+    if s.commands:
+        line += (": commands right: " + "; ".join(parts)
+                 + f"; all {100 * s.accuracy:.1f}% ({s.correct}/{s.commands}), wrong {s.wrong}")
     if s.chatter:
         line += (f"; chatter taken as a command {100 * s.chatter_rate:.2f}% "
                  f"({s.chatter_accepted}/{s.chatter}), as start/stop/done/cancel/yes/no/"
@@ -175,6 +190,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         for f in s.false_alarms:
             print("  false alarm", f)
     return 0
+
+
+def _value(v: object) -> str:
+    """A chosen setting as it would be written in the config."""
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}: {x:g}" for k, x in v.items()) + "}"
+    return f"{v:g}" if isinstance(v, float) else str(v)
 
 
 def _condition(text: str) -> tuple[str, float]:

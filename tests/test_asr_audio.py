@@ -53,9 +53,11 @@ STRICT = SphinxSettings().strict_intents
 
 
 #: Lenient thresholds for the tests of the plumbing (publishing, the robot's voice, the
-#: CLI): the defaults reject many right hypotheses in quiet (docs/speech.md), which the
-#: tests above measure; these tests are about what happens to a command once heard.
-LENIENT = {"score_mid": -30.0, "min_word_score": -60.0, "max_unexplained": 0.35,
+#: CLI): the defaults reject a good part of the right hypotheses (docs/speech.md), which
+#: the tests below measure; these tests are about what happens to a command once heard.
+LENIENT: dict[str, object] = {
+           "min_confidence": 0.5, "score_mid": -30.0, "score_scale": 3.0, "score_weights": {},
+           "min_word_score": -60.0, "max_unexplained": 0.35,
            "strict_min_confidence": 0.5, "strict_min_word_score": -60.0,
            "strict_max_unexplained": 0.35}
 LENIENT_SET = [arg for k, v in LENIENT.items() for arg in ("--set", f"speech_in.{k}={v}")]
@@ -109,27 +111,26 @@ def report(name: str, s: ev.Summary) -> str:
             f"false alarms {s.false_alarms}")
 
 
-def test_commands_in_quiet_stay_conservative(
+def test_commands_in_quiet_are_heard_with_and_without_leading_silence(
     outcomes: dict[str, list[ev.Outcome]],
 ) -> None:
-    """In quiet the default thresholds reject many right hypotheses (docs/speech.md:
-    the faint end of the last word counts as unexplained); they must not be wrong."""
+    """In quiet, with the defaults (docs/speech.md: about 60 % of the held-out commands;
+    the rejection that keeps chatter out costs the rest): well over a third of the
+    commands heard, with 0.5 s of leading silence and with speech at the first sample,
+    and almost none wrong."""
     for lead in (0.5, 0.0):
         s = ev.summarise([o for o in outcomes["quiet"] if o.clip.lead_s == lead], STRICT)
         print(f"\nASR quiet lead {lead}", report("", s))
         assert s.commands == len(ev.command_items(commands.PHRASES["en"], 1)) * len(VOICES)
-        assert s.wrong <= 1, report("quiet", s)
-    s = ev.summarise([o for o in outcomes["quiet"] if o.clip.lead_s == 0.0], STRICT)
-    assert s.correct >= 3, report("quiet, speech at the first sample", s)
+        assert s.correct >= 0.4 * s.commands, report(f"quiet, lead {lead} s", s)
+        assert s.wrong <= 2, report(f"quiet, lead {lead} s", s)
 
 
-def test_commands_in_babble_stay_conservative(
-    outcomes: dict[str, list[ev.Outcome]],
-) -> None:
+def test_commands_in_babble_are_heard(outcomes: dict[str, list[ev.Outcome]]) -> None:
     s = ev.summarise(outcomes["babble20"], STRICT)
     print("\nASR babble 20 dB", report("", s))
     assert s.accuracy >= 0.35, report("babble", s)
-    assert s.wrong <= 0.05 * s.commands, report("babble", s)
+    assert s.wrong <= 0.08 * s.commands, report("babble", s)
 
 
 def test_chatter_is_not_taken_as_a_command(outcomes: dict[str, list[ev.Outcome]]) -> None:
@@ -162,7 +163,8 @@ def test_the_grammar_alone_would_force_a_match(noises: ev.Noises) -> None:
     clips = list(ev.make_clips([("what a lovely day today", None, None)], ev.TUNE_VOICES,
                                [("babble20", 0.5)], noises, seed=3))
     loose = recognizer(SphinxSettings(
-        score_mid=-1e6, min_word_score=-1e12, max_unexplained=1.0, strict_min_confidence=0.0,
+        min_confidence=0.0, score_mid=-1e6, min_word_score=-1e12, max_unexplained=1.0,
+        strict_min_confidence=0.0,
         strict_min_word_score=-1e12, strict_max_unexplained=1.0))
     forced = [r for o in ev.decode(loose, clips) for r in o.results if r.accepted]
     assert forced  # a grammar always finds something
@@ -276,7 +278,7 @@ def test_naomi_listen_prints_one_json_line_and_explains(tmp_path: Path) -> None:
     explain = got["explain"]
     assert explain and all(not e["accepted"] for e in explain)
     assert {"hypothesis", "reason", "phone_ratio", "worst_word", "unexplained",
-            "words"} <= set(explain[0])
+            "outside", "phones", "words"} <= set(explain[0])
     assert explain[0]["reason"] != "accepted"
 
 

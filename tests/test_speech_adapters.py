@@ -479,9 +479,11 @@ def test_speaking_guard_mutes_while_speaking_and_keeps_the_tail() -> None:
 
 
 def test_rejection_rule_names_the_threshold_that_failed() -> None:
-    s = SphinxSettings(score_mid=-20.0, score_scale=2.0, min_word_score=-50.0,
-                       max_unexplained=0.3, strict_min_confidence=0.9,
-                       strict_min_word_score=-30.0, strict_max_unexplained=0.1)
+    s = SphinxSettings(min_confidence=0.5, score_mid=-20.0, score_scale=2.0, score_weights={},
+                       min_word_score=-50.0, max_unexplained=0.3, strict_min_confidence=0.9,
+                       strict_score_mid=None, strict_score_scale=None,
+                       strict_score_weights=None, strict_min_word_score=-30.0,
+                       strict_max_unexplained=0.1)
     rule = Rejection(s)
     good = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.0)
     assert rule.confidence(good) == pytest.approx(1 / (1 + np.exp(-5.0)))
@@ -502,6 +504,32 @@ def test_rejection_rule_names_the_threshold_that_failed() -> None:
     assert rule.confidence(Scores.empty()) == 0.0
 
 
+def test_unexplained_counts_loud_silence_but_not_a_words_own_edges() -> None:
+    """The search ends a word a few frames before its smoothed level falls: those
+    frames are the word's (EDGE_FRAMES); a loud second after it is speech the grammar
+    had no words for."""
+    from adapters.speech.sphinx.decoders import Decoded, Segment
+    from adapters.speech.sphinx.rejection import EDGE_FRAMES, score
+
+    def decoded(sil_end: int) -> Decoded:
+        words = (Segment("<sil>", 0, 19, -100.0), Segment("freeze", 20, 59, -400.0),
+                 Segment("<sil>", 60, sil_end, -100.0))
+        phones = (Segment("SIL", 0, 19, -100.0), Segment("F", 20, 59, -300.0),
+                  Segment("SIL", 60, sil_end, -100.0))
+        return Decoded("freeze", words, phones, sil_end + 1)
+
+    quiet, loud = 10.0, 70.0
+    # the level lags the word by EDGE_FRAMES - 1 frames, then the room is quiet
+    lagging = [quiet] * 20 + [loud] * (40 + EDGE_FRAMES - 1) + [quiet] * 40
+    sc = score(decoded(len(lagging) - 1), lagging)
+    assert sc.unexplained == 0.0
+    assert sc.worst_word == pytest.approx(-100.0 / 40)
+    assert score(decoded(len(lagging) - 1), lagging, edge=0).unexplained > 0.1
+    # out-of-grammar speech after the command: a loud second called silence
+    hidden = [quiet] * 20 + [loud] * 140
+    assert score(decoded(len(hidden) - 1), hidden).unexplained > 0.6
+
+
 def test_sphinx_adapter_has_the_app_grammar_from_the_context() -> None:
     ctx = context()
     adapter = SphinxSpeechIn(SphinxSettings(source="stdin"), RecordingBus(), ctx,
@@ -510,35 +538,60 @@ def test_sphinx_adapter_has_the_app_grammar_from_the_context() -> None:
     assert "do you know this movement" in ctx.grammar_phrases
 
 
-def test_thresholds_are_tuned_per_group_under_the_chatter_limits() -> None:
+def test_rejection_curve_is_fitted_and_thresholds_tuned_per_group_under_the_limits(
+) -> None:
     from adapters.speech import asr_eval as ev
     from adapters.speech.sphinx.recognizer import Recognition
     from adapters.speech.synthetic import Voice
 
-    def outcome(intent: str | None, hyp: str, ratio: float, word: float) -> ev.Outcome:
+    def outcome(intent: str | None, hyp: str, ratio: float, outside: float = 0.0,
+                phones: int = 4) -> ev.Outcome:
         clip = ev.Clip(hyp, intent, None, Voice("en-us", 160), "quiet", 0.5,
                        np.zeros(0, dtype=np.int16), 0, 16000, 32000)
-        r = Recognition(hyp, hyp, None, None, 1.0, True, 0.5, 1.0, 1.1, 0.01, 100,
-                        Scores(100, ratio, word, 0.0))
+        sc = Scores(10 * phones, ratio, ratio, 0.0, outside=outside, phones=phones)
+        r = Recognition(hyp, hyp, None, None, 1.0, True, 0.5, 1.0, 1.1, 0.01, 100, sc)
         return ev.Outcome(clip, [r], 0.01)
 
     def parse(text: str) -> tuple[str | None, str | None]:
         intent = commands.parse(text)
         return (intent.name, intent.argument) if intent else (None, None)
 
-    outcomes = [
-        outcome("stop", "stop", -8.0, -20.0),  # strict, clear
-        outcome("stop", "stop", -15.0, -20.0),  # strict, weak: lost to the chatter below
-        outcome("show", "show me wave", -15.0, -20.0),  # other, weak: heard
-        outcome(None, "stop", -12.0, -20.0),  # chatter forced onto a strict command
-        outcome(None, "show me wave", -30.0, -45.0),  # chatter forced onto another
-    ] + [outcome(None, "", -math.inf, -math.inf) for _ in range(300)]
-    # limits: chatter as a command 1 of 302 (0.5 %), as a strict intent none (0.25 %)
+    rng = np.random.default_rng(0)
+    outcomes = (
+        [outcome("stop", "stop", -8.0 + rng.normal(0, 2)) for _ in range(20)]
+        + [outcome("show", "show me wave", -15.0 + rng.normal(0, 2), phones=9)
+           for _ in range(20)]
+        # chatter forced onto commands: worse paths, speech left around the words
+        + [outcome(None, "show me wave", -30.0 + rng.normal(0, 3), 0.4, phones=9)
+           for _ in range(30)]
+        + [outcome(None, "stop", -25.0 + rng.normal(0, 3), 0.3) for _ in range(30)]
+        + [outcome(None, "stop", -9.0)]  # one sounds like a clear "stop"
+        + [outcome(None, "", -math.inf) for _ in range(340)]
+    )
+    # limits: chatter as a command 2 of 421 (0.5 %), as a strict intent 1 (0.25 %)
     chosen, s = ev.tune_settings(outcomes, SphinxSettings(), parse)
-    assert (s.correct, s.commands, s.chatter_strict) == (2, 3, 0)
-    assert s.chatter_accepted <= 1
+    assert chosen.score_scale > 0 and chosen.score_weights["outside"] < 0
+    assert s.chatter_accepted <= 2 and s.chatter_strict <= 1
+    assert s.correct >= 30, s.missed
     rule = Rejection(chosen)
-    assert rule.decide("stop", "stop", Scores(100, -8.0, -20.0, 0.0)).accepted
-    assert not rule.decide("stop", "stop", Scores(100, -12.0, -20.0, 0.0)).accepted
-    assert rule.decide("show me wave", "show", Scores(100, -15.0, -20.0, 0.0)).accepted
-    assert chosen.strict_min_confidence > 0.5
+    assert rule.decide("stop", "stop", Scores(40, -6.0, -6.0, 0.0, phones=4)).accepted
+    assert not rule.decide("stop", "stop", Scores(40, -25.0, -25.0, 0.0, outside=0.3,
+                                                  phones=4)).accepted
+    assert not rule.decide("show me wave", "show", Scores(90, -30.0, -30.0, 0.0, outside=0.4,
+                                                          phones=9)).accepted
+    with pytest.raises(ValueError, match="right commands and chatter"):
+        ev.tune_settings([outcome("stop", "stop", -8.0)] * 3, SphinxSettings(), parse)
+
+
+def test_rejection_weights_are_named_scores() -> None:
+    weighed = SphinxSettings(score_weights={"outside": -10.0})
+    plain = Scores(40, -20.0, -20.0, 0.0, phones=4)
+    around = Scores(40, -20.0, -20.0, 0.0, outside=0.5, phones=4)
+    assert Rejection(weighed).confidence(around) < Rejection(weighed).confidence(plain)
+    assert Rejection(SphinxSettings()).confidence(plain) > 0.0
+    own = SphinxSettings(score_weights={}, strict_score_mid=-10.0, strict_score_weights=None)
+    assert Rejection(own).confidence(plain, strict=True) < Rejection(own).confidence(plain)
+    assert Rejection(own).decide("stop", "stop", plain).confidence == pytest.approx(
+        Rejection(own).confidence(plain, strict=True))
+    with pytest.raises(ValueError, match="score_weights"):
+        SphinxSettings(score_weights={"loudness": 1.0})

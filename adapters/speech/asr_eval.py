@@ -29,7 +29,8 @@ import numpy as np
 from adapters.speech import synthetic as syn
 from adapters.speech.sphinx.audio import SAMPLE_RATE
 from adapters.speech.sphinx.recognizer import CommandRecognizer, Recognition
-from adapters.speech.sphinx.rejection import Rejection, score
+from adapters.speech.sphinx.rejection import Rejection, Scores, score
+from adapters.speech.sphinx.settings import REJECTION_FEATURES as FEATURES
 from adapters.speech.sphinx.settings import SphinxSettings
 
 #: Voices the thresholds are chosen with (male, female, child-like pitch).
@@ -215,19 +216,44 @@ class Outcome:
         return out
 
 
-def rescore(outcomes: Iterable[Outcome]) -> list[Outcome]:
+def rescore(outcomes: Iterable[Outcome],
+            phone_count: Callable[[str], int] | None = None) -> list[Outcome]:
     """``outcomes`` with every utterance's scores computed again from its decoded paths
     and levels (:func:`~adapters.speech.sphinx.rejection.score`: kept decodes judged by
-    the scoring of now)."""
+    the scoring of now); ``phone_count`` for decodes kept without their phone counts."""
     out = []
     for o in outcomes:
         results = [
-            dataclasses.replace(r, scores=score(r.decoded, r.levels))
+            dataclasses.replace(r, scores=score(r.decoded, r.levels, phone_count=phone_count))
             if r.decoded is not None and r.hypothesis else r
             for r in o.results
         ]
         out.append(Outcome(o.clip, results, o.wall_s))
     return out
+
+
+def dictionary_phone_count(settings: SphinxSettings | None = None) -> Callable[[str], int]:
+    """Phones of a word in the recogniser's dictionary (pocketsphinx's default one and
+    ``settings.pronunciations``), for :func:`rescore`."""
+    import functools
+
+    import pocketsphinx
+
+    s = settings or SphinxSettings()
+    dec = pocketsphinx.Decoder(lm=None, loglevel="FATAL", **(
+        {"dict": s.dictionary} if s.dictionary else {}))
+    for word, pron in s.pronunciations.items():
+        if dec.lookup_word(word) is None:
+            dec.add_word(word, pron, False)
+
+    @functools.lru_cache(maxsize=4096)
+    def count(word: str) -> int:
+        if word.startswith(("<", "[", "++")):
+            return 0
+        pron = dec.lookup_word(word)
+        return len(pron.split()) if pron else 0
+
+    return count
 
 
 def decode(rec: CommandRecognizer, clips: Iterable[Clip]) -> Iterator[Outcome]:
@@ -313,77 +339,112 @@ def summarise(
 
 @dataclass(frozen=True)
 class _Table:
-    """Every utterance with a parsable hypothesis, as arrays: its clip, its intent's
-    index, whether that intent is strict, right for its clip, and its three scores."""
+    """Every utterance with a parsable hypothesis, as arrays: its clip, whether its
+    intent is strict, right for its clip, and its scores (``x``: phone_ratio then
+    :data:`~adapters.speech.sphinx.settings.REJECTION_FEATURES`, one row each)."""
 
     clip: np.ndarray
     strict: np.ndarray
     right: np.ndarray
-    ratio: np.ndarray
-    word: np.ndarray
-    unexplained: np.ndarray
+    x: np.ndarray
+    scores: list[Scores]
     is_command: np.ndarray  # per clip
     n_clips: int
 
 
 def _table(outcomes: Sequence[Outcome], parse: Parse, strict: Sequence[str]) -> _Table:
-    rows = []
+    rows, xs, scores = [], [], []
     for c, o in enumerate(outcomes):
         for r in o.results:
             intent = parse(r.hypothesis)[0] if r.hypothesis else None
             if intent is None:
                 continue
-            rows.append((c, intent in strict, intent == o.clip.intent, r.scores.phone_ratio,
-                         r.scores.worst_word, r.scores.unexplained))
-    cols = list(zip(*rows, strict=True)) if rows else [()] * 6
+            rows.append((c, intent in strict, intent == o.clip.intent))
+            xs.append([r.scores.phone_ratio] + [r.scores.feature(n) for n in FEATURES])
+            scores.append(r.scores)
+    cols = list(zip(*rows, strict=True)) if rows else [()] * 3
     return _Table(
         np.array(cols[0], dtype=int), np.array(cols[1], dtype=bool),
-        np.array(cols[2], dtype=bool), np.array(cols[3], dtype=float),
-        np.array(cols[4], dtype=float), np.array(cols[5], dtype=float),
-        np.array([o.clip.intent is not None for o in outcomes]), len(outcomes),
+        np.array(cols[2], dtype=bool), np.array(xs, dtype=float).reshape(-1, 1 + len(FEATURES)),
+        scores, np.array([o.clip.intent is not None for o in outcomes]), len(outcomes),
     )
+
+
+def fit_weights(outcomes: Sequence[Outcome], base: SphinxSettings, parse: Parse, *,
+                strict: bool = False) -> SphinxSettings:
+    """``base`` with a confidence curve (``score_mid``, ``score_scale``,
+    ``score_weights``; with ``strict`` the ``strict_score_*`` ones, fitted on the
+    hypotheses of strict intents only) fitted on ``outcomes`` (decoded with every
+    threshold open): a logistic regression of right hypotheses against the chatter's
+    (classes weighted equally; scores clipped to ±100 for the fit)."""
+    from sklearn.linear_model import LogisticRegression
+
+    t = _table(outcomes, parse, base.strict_intents)
+    chatter = ~t.is_command[t.clip]
+    keep = (t.right | chatter) & np.all(np.isfinite(t.x), axis=1)
+    if strict:
+        keep &= t.strict
+    if len(set(t.right[keep])) < 2:
+        raise ValueError("fitting the confidence needs right commands and chatter")
+    lr = LogisticRegression(C=1.0, class_weight="balanced", max_iter=5000)
+    lr.fit(np.clip(t.x[keep], -100.0, 100.0), t.right[keep])
+    a, b = lr.coef_[0], float(lr.intercept_[0])
+    if a[0] <= 0:
+        raise ValueError("the fitted confidence does not grow with the path ratio")
+    prefix = "strict_" if strict else ""
+    return base.model_copy(update={
+        f"{prefix}score_mid": round(float(-b / a[0]), 3),
+        f"{prefix}score_scale": round(float(1.0 / a[0]), 4),
+        f"{prefix}score_weights": {n: round(float(w), 5)
+                                   for n, w in zip(FEATURES, a[1:], strict=True)},
+    })
 
 
 def tune_settings(
     outcomes: Sequence[Outcome], base: SphinxSettings, parse: Parse, *,
     max_chatter: float = 0.005, max_strict: float = 0.0025,
 ) -> tuple[SphinxSettings, Summary]:
-    """The thresholds, chosen on ``outcomes`` (decoded with every threshold open), that
-    hear the most commands while chatter is taken as a command at most ``max_chatter``
-    of the time and as a strict intent at most ``max_strict``. Each group of intents
-    (strict, other) has its own three thresholds (path ratio, worst word, unexplained);
-    every combination of :data:`GRID` is tried for each group, and the best feasible pair
-    of the two groups' Pareto fronts (chatter accepted against commands heard) wins.
+    """The rejection, chosen on ``outcomes`` (decoded with every threshold open): the
+    confidence's curves by :func:`fit_weights` (one on every hypothesis, one on the
+    strict intents' only), then the two confidence thresholds
+    (``min_confidence`` for most intents, ``strict_min_confidence`` for the strict ones)
+    that hear the most commands while chatter is taken as a command at most
+    ``max_chatter`` of the time and as a strict intent at most ``max_strict``: every
+    candidate threshold of each group (the confidences seen) is tried, and the best
+    feasible pair of the two groups' Pareto fronts (chatter accepted against commands
+    heard) wins. The word and unexplained gates are left open (the curve weighs them).
     Returns the settings and their summary on ``outcomes``."""
+    fitted = fit_weights(outcomes, base, parse)
+    fitted = fit_weights(outcomes, fitted, parse, strict=True).model_copy(update={
+        "min_word_score": -1e9, "max_unexplained": 1.0,
+        "strict_min_word_score": -1e9, "strict_max_unexplained": 1.0,
+    })
     t = _table(outcomes, parse, base.strict_intents)
+    rule = Rejection(fitted)
+    conf = np.array([rule.confidence(sc, strict=bool(st))
+                     for sc, st in zip(t.scores, t.strict, strict=True)])
     chatter = int(np.sum(~t.is_command))
-    combos = [(a, b, c) for a in GRID["ratio"] for b in GRID["word"] for c in GRID["unexplained"]]
 
-    def accepted(group: np.ndarray, combo: tuple[float, float, float]) -> np.ndarray:
-        a, b, c = combo
-        return group & (t.ratio >= a) & (t.word >= b) & (t.unexplained <= c)
-
-    def front(group: np.ndarray) -> list[tuple[tuple[float, float, float], np.ndarray]]:
+    def front(group: np.ndarray) -> list[tuple[float, np.ndarray]]:
         scored = []
-        for combo in combos:
-            acc = accepted(group, combo)
+        for thr in np.unique(np.concatenate([conf[group], [1.01]])):
+            acc = group & (conf >= thr)
             fa = len(set(t.clip[acc & ~t.is_command[t.clip]]))
             right = len(set(t.clip[acc & t.right]))
-            scored.append((fa, -right, combo, acc))
+            scored.append((fa, -right, float(thr), acc))
         scored.sort(key=lambda x: (x[0], x[1]))
         out, best = [], 1
-        for fa, neg_right, combo, acc in scored:
+        for fa, neg_right, thr, acc in scored:
             if -neg_right > -best or best == 1:
-                out.append((combo, acc))
+                out.append((thr, acc))
                 best = neg_right
             if fa > max_chatter * chatter:
                 break
         return out
 
-    best: tuple[float, tuple[float, float, float], tuple[float, float, float]] | None = None
-    fronts = front(~t.strict), front(t.strict)
-    for cn, an in fronts[0]:
-        for cs, as_ in fronts[1]:
+    best: tuple[int, float, float] | None = None
+    for tn, an in front(~t.strict):
+        for ts, as_ in front(t.strict):
             acc = an | as_
             fa_clips = set(t.clip[acc & ~t.is_command[t.clip]])
             fa_strict = set(t.clip[as_ & ~t.is_command[t.clip]])
@@ -392,27 +453,16 @@ def tune_settings(
             wrong = set(t.clip[acc & ~t.right])
             right = set(t.clip[acc & t.right]) - wrong
             if best is None or len(right) > best[0]:
-                best = (len(right), cn, cs)
-    if best is None:
-        raise ValueError("no thresholds meet the chatter limits on these outcomes")
-    _, (rn, wn, un), (rs, ws, us) = best
-    z = (rs - rn) / base.score_scale
-    chosen = base.model_copy(update={
-        "min_confidence": 0.5, "score_mid": rn, "min_word_score": wn, "max_unexplained": un,
-        "strict_min_confidence": float(1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))),
-        "strict_min_word_score": ws, "strict_max_unexplained": us,
-    })
+                best = (len(right), tn, ts)
+    assert best is not None  # accepting nothing (threshold 1.01) always meets the limits
+    _, tn, ts = best
+    chosen = fitted.model_copy(update={"min_confidence": min(1.0, round(tn, 6)),
+                                       "strict_min_confidence": min(1.0, round(ts, 6))})
     return chosen, summarise(outcomes, base.strict_intents, rejection=Rejection(chosen),
                              parse=parse)
 
 
-#: The values :func:`tune_settings` tries for each group's thresholds.
-GRID: Final[dict[str, tuple[float, ...]]] = {
-    "ratio": tuple(float(x) for x in np.arange(-40.0, 0.1, 1.0)),
-    "word": (-1e9, -80.0, -70.0, -60.0, -50.0, -45.0, -40.0, -35.0, -30.0, -25.0, -20.0,
-             -15.0, -10.0),
-    "unexplained": (1.0, 0.5, 0.35, 0.25, 0.15, 0.1, 0.05, 0.0),
-}
 #: The settings :func:`tune_settings` chooses.
-TUNED: Final = ("score_mid", "min_word_score", "max_unexplained", "strict_min_confidence",
-                "strict_min_word_score", "strict_max_unexplained")
+TUNED: Final = ("score_mid", "score_scale", "score_weights", "min_confidence",
+                "strict_score_mid", "strict_score_scale", "strict_score_weights",
+                "strict_min_confidence")

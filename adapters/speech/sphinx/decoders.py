@@ -12,7 +12,7 @@ from typing import Any
 
 from adapters.base import FatalAdapterError, import_optional
 from adapters.speech.sphinx.audio import SAMPLE_RATE
-from adapters.speech.sphinx.automaton import GrammarState
+from adapters.speech.sphinx.automaton import GrammarState, is_filler
 from adapters.speech.sphinx.jsgf import drop_words, grammar_words
 from adapters.speech.sphinx.settings import SphinxSettings
 
@@ -42,12 +42,15 @@ class Segment:
 class Decoded:
     """The two best paths over one utterance: ``text`` the grammar's words (empty when
     the search found none), ``words`` its segments with silences and fillers,
-    ``phones`` the phone loop's; ``frames`` the utterance's feature frames."""
+    ``phones`` the phone loop's; ``frames`` the utterance's feature frames;
+    ``word_phones`` the number of phones of each of ``words`` in the dictionary (0 for
+    silences and fillers; empty when not known)."""
 
     text: str
     words: tuple[Segment, ...]
     phones: tuple[Segment, ...]
     frames: int
+    word_phones: tuple[int, ...] = ()
 
 
 def _segments(logmath: Any, decoder: Any) -> tuple[Segment, ...]:
@@ -214,9 +217,19 @@ class Searches:
     def _result(self) -> Decoded:
         hyp = self._grammar.hyp()
         text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
+        words = _segments(self._logmath, self._grammar) if hyp is not None else ()
         return Decoded(
             text=text,
-            words=_segments(self._logmath, self._grammar) if hyp is not None else (),
+            words=words,
             phones=_segments(self._logmath, self._phones),
             frames=int(self._grammar.n_frames()),
+            word_phones=tuple(self.phone_count(w.word) for w in words),
         )
+
+    def phone_count(self, word: str) -> int:
+        """Phones of ``word`` (a variant such as ``recording(2)`` included) in the
+        dictionary; 0 for silences, fillers and unknown words."""
+        if is_filler(word) or self._grammar is None:
+            return 0
+        pron = self._grammar.lookup_word(word)
+        return len(pron.split()) if pron else 0

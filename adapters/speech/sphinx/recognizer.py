@@ -94,6 +94,8 @@ class Recognition:
             "phone_ratio": _round(sc.phone_ratio),
             "worst_word": _round(sc.worst_word),
             "unexplained": round(sc.unexplained, 3),
+            "outside": round(sc.outside, 3),
+            "phones": sc.phones,
             "words": [{"word": w, "score": r} for w, r in sc.word_scores],
             "speech_s": [round(self.start_s, 3), round(self.end_s, 3)],
             "decided_s": round(self.decided_s, 3),

@@ -16,16 +16,28 @@ path is tells how much the grammar had to force what was heard:
   its loudest: the speaker's voice, not the babble under it or the faint end of a
   word), from the first word on, that the search explained as silence or noise:
   out-of-grammar speech hides there ("please give me the red crayon" → "freeze" then a
-  second of "silence").
+  second of "silence");
+* ``outside``: the share of the loud frames before the first word or after the last
+  one (beyond :data:`EDGE_FRAMES`): speech around the command that the grammar left out
+  ("i'm done with lunch" → "done" amid speech);
+* ``phones``: how many phones the words hold. A long command forced onto chatter
+  scores badly; a one-syllable command needs little to be matched, so the same ratio
+  means less; ``frames_per_phone``: the words' span over their phones (a command
+  stretched over a longer sentence is slow).
 
-An utterance is accepted when its words parse to an intent and all three pass their
-thresholds; the intents that change the lesson (``strict_intents``) have their own.
+The confidence is a logistic function of all of them: ``(phone_ratio − score_mid) /
+score_scale + Σ score_weights[name] · value`` (the weights are fitted on the tuning
+set, ``bench/asr.py --tune``; the strict intents have a curve of their own,
+``strict_score_*``). An utterance is accepted when its words parse to an
+intent, the confidence reaches ``min_confidence``, the worst word ``min_word_score``
+and ``unexplained`` stays within ``max_unexplained``; the intents that change the
+lesson (``strict_intents``) have thresholds of their own.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Final
 
@@ -33,6 +45,7 @@ import numpy as np
 
 from adapters.speech.sphinx.automaton import is_filler
 from adapters.speech.sphinx.decoders import Decoded, Segment
+from adapters.speech.sphinx.settings import REJECTION_FEATURES as FEATURES
 from adapters.speech.sphinx.settings import SphinxSettings
 
 
@@ -47,10 +60,25 @@ class Scores:
     worst_word: float
     unexplained: float
     word_scores: tuple[tuple[str, float], ...] = ()
+    outside: float = 0.0
+    phones: int = 0
 
     @classmethod
     def empty(cls) -> Scores:
-        return cls(0, -math.inf, -math.inf, 1.0)
+        return cls(0, -math.inf, -math.inf, 1.0, outside=1.0)
+
+    @property
+    def frames_per_phone(self) -> float:
+        """The words' span over their phones (10 ms frames a phone): a command
+        stretched over longer speech is slow."""
+        return self.speech_frames / max(1, self.phones)
+
+    def feature(self, name: str) -> float:
+        """The value of one of :data:`FEATURES`."""
+        if name not in FEATURES:
+            raise ValueError(f"unknown rejection feature {name!r}; expected one of {FEATURES}")
+        return float(getattr(self, name))
+
 
 
 def _per_frame(segments: tuple[Segment, ...], frames: int) -> np.ndarray:
@@ -61,13 +89,21 @@ def _per_frame(segments: tuple[Segment, ...], frames: int) -> np.ndarray:
     return out
 
 
+#: Silence frames this close to a word (10 ms frames, either side) are not counted as
+#: unexplained: the level is smoothed over 50 ms (it lags the voice by as much) and a
+#: word's edges (a nasal's or a fricative's decay, a stop's closure) are where the
+#: search and the level disagree by a few frames. Chosen on the tuning set
+#: (docs/speech.md).
+EDGE_FRAMES: Final = 8
+
 #: A frame is *loud* when its level is within this many dB of the utterance's loudest
 #: frame: the speaker's own voice, not the babble 20 dB under it nor the faint decay of
 #: the last word (which a grammar rightly calls silence).
 LOUD_DB: Final = 20.0
 
 
-def score(decoded: Decoded, levels: Sequence[float]) -> Scores:
+def score(decoded: Decoded, levels: Sequence[float], *, edge: int = EDGE_FRAMES,
+          phone_count: Callable[[str], int] | None = None) -> Scores:
     """The :class:`Scores` of ``decoded``; ``levels`` are the frame levels (dB) of the
     decoded audio, frame by frame from its first sample (10 ms frames; a few more or
     fewer frames than the decoder counted are fine).
@@ -76,7 +112,11 @@ def score(decoded: Decoded, levels: Sequence[float]) -> Scores:
     first word to its last (the pre-roll, the silences around the command and whatever
     noise they hold say nothing about the words); ``unexplained`` is the share of the
     loud frames (:data:`LOUD_DB`) of the whole audio that the path explains as silence
-    or noise after its first word began: speech the grammar had no words for."""
+    or noise after its first word began: speech the grammar had no words for, not
+    counting the ``edge`` frames next to a word (:data:`EDGE_FRAMES`); ``outside`` the
+    share of them before the first word or after the last (beyond ``edge``).
+    ``phones`` comes from ``decoded.word_phones``, or ``phone_count(word)`` when the
+    decode does not hold them."""
     if not decoded.text or not decoded.words:
         return Scores.empty()
     spoken = [s for s in decoded.words if not is_filler(s.word)]
@@ -101,8 +141,24 @@ def score(decoded: Decoded, levels: Sequence[float]) -> Scores:
     for s in decoded.words:
         if is_filler(s.word) and s.end >= lo:
             silent[max(s.start, lo) : s.end + 1] = True
-    unexplained = float(np.sum(loud & silent)) / max(1, int(np.sum(loud)))
-    return Scores(n, ratio, worst, unexplained, word_scores)
+    if edge > 0:  # frames within ``edge`` of a word are the word's own edges
+        near = np.zeros(frames + 1, dtype=int)
+        for s in spoken:
+            near[max(0, s.start - edge)] += 1
+            near[min(frames, s.end + 1 + edge)] -= 1
+        silent &= np.cumsum(near)[:frames] == 0
+    n_loud = max(1, int(np.sum(loud)))
+    unexplained = float(np.sum(loud & silent)) / n_loud
+    around = np.ones(frames, dtype=bool)
+    around[max(0, lo - edge) : hi + edge] = False
+    outside = float(np.sum(loud & around)) / n_loud
+    if decoded.word_phones:
+        phones = sum(decoded.word_phones)
+    elif phone_count is not None:
+        phones = sum(phone_count(s.word) for s in spoken)
+    else:
+        phones = 0
+    return Scores(n, ratio, worst, unexplained, word_scores, outside, phones)
 
 
 @dataclass(frozen=True)
@@ -120,22 +176,30 @@ class Rejection:
     def __init__(self, settings: SphinxSettings) -> None:
         self.settings = settings
 
-    def confidence(self, scores: Scores) -> float:
-        """The logistic map of ``phone_ratio`` (0 when there is no path)."""
-        if not math.isfinite(scores.phone_ratio):
+    def confidence(self, scores: Scores, *, strict: bool = False) -> float:
+        """The logistic map of the scores (see the module docstring; 0 when there is
+        no path); ``strict``: the strict intents' curve (``strict_score_*``, each one
+        falling back on the common one when not set)."""
+        if not (math.isfinite(scores.phone_ratio) and math.isfinite(scores.worst_word)):
             return 0.0
         s = self.settings
-        z = (scores.phone_ratio - s.score_mid) / s.score_scale
+        mid, scale, weights = s.score_mid, s.score_scale, s.score_weights
+        if strict:
+            mid = s.strict_score_mid if s.strict_score_mid is not None else mid
+            scale = s.strict_score_scale if s.strict_score_scale is not None else scale
+            weights = s.strict_score_weights if s.strict_score_weights is not None else weights
+        z = (scores.phone_ratio - mid) / scale
+        z += sum(w * scores.feature(name) for name, w in weights.items())
         return 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))
 
     def decide(self, text: str, intent: str | None, scores: Scores) -> Decision:
         s = self.settings
-        conf = self.confidence(scores)
+        strict = intent in s.strict_intents
+        conf = self.confidence(scores, strict=strict)
         if not text:
             return Decision(False, conf, "no words")
         if intent is None:
             return Decision(False, conf, f"{text!r} is no command")
-        strict = intent in s.strict_intents
         min_conf = s.strict_min_confidence if strict else s.min_confidence
         min_word = s.strict_min_word_score if strict else s.min_word_score
         max_unexp = s.strict_max_unexplained if strict else s.max_unexplained

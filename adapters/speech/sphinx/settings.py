@@ -4,13 +4,18 @@ from __future__ import annotations
 
 from typing import Final, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 #: Words of the command grammar that the default CMU dictionary lacks.
 DEFAULT_PRONUNCIATIONS: Final[dict[str, str]] = {
     "nao": "N AW",
     "unfreeze": "AH N F R IY Z",
 }
+
+#: The scores besides the path ratio that the confidence may weigh (``score_weights``;
+#: see :mod:`adapters.speech.sphinx.rejection`).
+REJECTION_FEATURES: Final = ("worst_word", "unexplained", "outside", "phones",
+                              "frames_per_phone")
 
 #: Intents that change what the robot does in the middle of a lesson: held to the
 #: stricter thresholds (``strict_*``), as hard to fire by accident as ``freeze``.
@@ -31,32 +36,47 @@ class SphinxSettings(BaseModel):
     device: str | int | None = Field(default=None, description="sounddevice input device")
     realtime: bool = Field(default=True, description="wav source: play at real time")
     # rejection ---------------------------------------------------------------------
-    min_confidence: float = Field(default=0.5, ge=0.0, le=1.0)
+    # the confidence's curve and thresholds are chosen on the tuning part of the chatter
+    # corpus by ``bench/asr.py --tune`` (docs/speech.md)
+    min_confidence: float = Field(default=0.887422, ge=0.0, le=1.0)
     score_mid: float = Field(
-        default=-24.0,
+        default=-35.398,
         description="acoustic log-likelihood ratio per speech frame, command grammar against "
-        "the free phone loop, that means confidence 0.5",
+        "the free phone loop, that means confidence 0.5 (with the other scores at 0)",
     )
-    score_scale: float = Field(default=3.0, gt=0.0, description="score units per logit")
+    score_scale: float = Field(default=7.2529, gt=0.0, description="score units per logit")
+    score_weights: dict[str, float] = Field(
+        default_factory=lambda: {"worst_word": 0.0576, "unexplained": -3.60728,
+                                 "outside": -8.04283, "phones": 0.17471,
+                                 "frames_per_phone": -0.07517},
+        description="logits per unit of the other scores (worst_word, unexplained, outside, "
+        "phones, frames_per_phone) added to the confidence's (adapters/speech/sphinx/rejection.py)",
+    )
     min_word_score: float = Field(
-        default=-35.0,
+        default=-1e9,
         description="lowest log-likelihood ratio per frame of any single word against the "
-        "phone loop over the same frames (a forced word in out-of-grammar speech)",
+        "phone loop over the same frames (a forced word in out-of-grammar speech); the "
+        "confidence weighs it already",
     )
     max_unexplained: float = Field(
-        default=0.0, ge=0.0, le=1.0,
-        description="largest share of the speech explained as silence or noise after the "
-        "first word",
+        default=1.0, ge=0.0, le=1.0,
+        description="largest share of the loud speech explained as silence or noise after "
+        "the first word (the confidence weighs it already)",
     )
     strict_intents: tuple[str, ...] = Field(
         default=STRICT_INTENTS,
         description="intents held to the strict_* thresholds (they change the lesson)",
     )
-    # the thresholds are chosen on the tuning part of the chatter corpus by
-    # ``bench/asr.py --tune`` (docs/speech.md)
-    strict_min_confidence: float = Field(default=0.004805, ge=0.0, le=1.0)
-    strict_min_word_score: float = Field(default=-15.0)
-    strict_max_unexplained: float = Field(default=0.0, ge=0.0, le=1.0)
+    strict_min_confidence: float = Field(default=0.893719, ge=0.0, le=1.0)
+    strict_score_mid: float | None = Field(
+        default=-37.058, description="the strict intents' own confidence curve (None: score_mid)")
+    strict_score_scale: float | None = Field(default=13.1042, gt=0.0)
+    strict_score_weights: dict[str, float] | None = Field(
+        default_factory=lambda: {"worst_word": 0.07099, "unexplained": -3.48654,
+                                 "outside": -6.64897, "phones": 0.3182,
+                                 "frames_per_phone": -0.04382})
+    strict_min_word_score: float = Field(default=-1e9)
+    strict_max_unexplained: float = Field(default=1.0, ge=0.0, le=1.0)
     # endpointing -------------------------------------------------------------------
     end_silence_s: float = Field(
         default=0.4, ge=0.03, le=2.0,
@@ -115,3 +135,12 @@ class SphinxSettings(BaseModel):
     decoder_options: dict[str, str | int | float | bool] = Field(
         default_factory=dict, description="extra pocketsphinx options, e.g. {beam: 1e-60}"
     )
+
+    @field_validator("score_weights", "strict_score_weights")
+    @classmethod
+    def _known_features(cls, v: dict[str, float] | None) -> dict[str, float] | None:
+        unknown = sorted(set(v or {}) - set(REJECTION_FEATURES))
+        if unknown:
+            raise ValueError(f"unknown score_weights {unknown}; expected some of "
+                             f"{', '.join(REJECTION_FEATURES)}")
+        return v
