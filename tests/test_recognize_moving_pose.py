@@ -169,7 +169,7 @@ def test_bad_input_raises_value_error(clf: MovementClassifier) -> None:
         clf.member_proba([], "moving_pose")
     with pytest.raises(ValueError, match="member"):
         clf.member_proba([np.zeros((5, N_JOINTS, 3))], "ann")
-    off = MovementClassifier("dbmm", random_state=0, n_augment=1, cv_folds=2)
+    off = MovementClassifier("dbmm", random_state=0, n_augment=1, cv_folds=2, moving_pose=False)
     off.fit(*_data(("wave_right", "clap"), 3, seed=6))
     assert off.weights_.shape == (2,)
     with pytest.raises(ValueError, match="moving_pose=True"):
