@@ -18,11 +18,11 @@ def test_contract_vocabularies_match_the_models() -> None:
 
 
 def test_keys_are_namespaced_by_prefix_and_robot_id() -> None:
-    assert m.skeleton_key("naomi", "nao") == "naomi/nao/skeleton"
-    assert m.heard_key("lab", "nao2") == "lab/nao2/speech/heard"
-    assert m.motion_done_key("naomi", "nao") == "naomi/nao/robot/motion/done"
-    assert m.movement_key("naomi", "nao", "goodbye") == "naomi/nao/movements/goodbye"
-    assert m.estop_key("naomi", "nao") == "naomi/nao/control/estop"
+    assert m.key("naomi", "nao", m.SUFFIX_SKELETON) == "naomi/nao/skeleton"
+    assert m.key("lab", "nao2", m.SUFFIX_HEARD) == "lab/nao2/speech/heard"
+    assert m.key("naomi", "nao", m.SUFFIX_MOTION_DONE) == "naomi/nao/robot/motion/done"
+    assert m.key("naomi", "nao", f"{m.SUFFIX_MOVEMENTS}/goodbye") == "naomi/nao/movements/goodbye"
+    assert m.key("naomi", "nao", m.SUFFIX_ESTOP) == "naomi/nao/control/estop"
 
 
 def frame(**joints: object) -> bytes:
