@@ -113,12 +113,3 @@ def build_adapter(
     adapter: Adapter = cls(settings, bus, ctx)
     return adapter
 
-
-def build_adapters(cfg: AppConfig, bus: BusPort, ctx: AdapterContext) -> dict[str, Adapter]:
-    """Every in-process adapter of the configuration, robot first."""
-    out: dict[str, Adapter] = {}
-    for section in ("robot", "speech_out", "skeleton", "speech_in"):
-        adapter = build_adapter(section, cfg, bus, ctx)
-        if adapter is not None:
-            out[section] = adapter
-    return out
