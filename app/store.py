@@ -1679,21 +1679,6 @@ FILE_VERSION: Final[int] = 1
 MAX_FILE_BYTES: Final[int] = 1024 * 1024 * 1024
 
 
-@dataclass(frozen=True, eq=False)
-class MovementFile:
-    """The content of an exchange file: every argument of :meth:`Store.save_movement`."""
-
-    name: str
-    source: Source
-    space: Space
-    columns: tuple[str, ...]
-    rate_hz: float
-    created: float
-    provenance: dict[str, Any]
-    signature: dict[str, NDArray[Any]]
-    demos: list[NDArray[Any]]
-
-
 def write_movement_file(movement: StoredMovement, path: str | Path) -> Path:
     """Write ``movement`` as an exchange file (atomically: a temporary file renamed).
 
@@ -1748,8 +1733,9 @@ def write_movement_file(movement: StoredMovement, path: str | Path) -> Path:
     return out
 
 
-def read_movement_file(path: str | Path) -> MovementFile:
-    """Read and validate an exchange file (see :func:`write_movement_file`).
+def read_movement_file(path: str | Path) -> StoredMovement:
+    """Read and validate an exchange file (see :func:`write_movement_file`): the
+    movement it holds, its arrays read-only as those of :meth:`Store.movement`.
 
     Raises ValueError with ``<file>: <what is wrong>`` for anything that is not a valid
     exchange file: not a ZIP, no or bad manifest, wrong format/version, missing or
@@ -1852,8 +1838,10 @@ def read_movement_file(path: str | Path) -> MovementFile:
                 check_demo(d, len(cols), f"demos[{i}]")
         except ValueError as err:
             raise bad(str(err)) from None
-        return MovementFile(
-            name=name, source=manifest["source"], space=manifest["space"], columns=cols,
-            rate_hz=rate, created=float(manifest["created"]), provenance=manifest["provenance"],
+        for arr in (*signature.values(), *demos):
+            arr.flags.writeable = False  # decoded afresh: no other owner to copy from
+        return StoredMovement(
+            name=name, source=source, space=space, columns=cols, rate_hz=rate,
+            created=float(manifest["created"]), provenance=manifest["provenance"],
             signature=signature, demos=demos,
         )

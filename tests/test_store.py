@@ -26,6 +26,7 @@ from app.store import (
     MovementNotFoundError,
     SchemaTooNewError,
     Store,
+    StoredMovement,
     StoreError,
     StoreNotFoundError,
     read_movement_file,
@@ -506,6 +507,9 @@ def test_exchange_file_round_trip(store: Store, tmp_path: Path) -> None:
         assert_same_arrays(back.signature[key], arr)
     for a, b in zip(back.demos, ds, strict=True):
         assert_same_arrays(a, b)
+    # The file holds a StoredMovement, read-only like one read from the store.
+    assert isinstance(back, StoredMovement)
+    assert not any(a.flags.writeable for a in (*back.signature.values(), *back.demos))
     # Readable by plain numpy, without naomi.
     with np.load(out, allow_pickle=False) as npz:
         assert_same_arrays(npz["signature/trajectory.npy"], saved.signature["trajectory"])
