@@ -83,7 +83,8 @@ IMITATION_JOINTS: Final[tuple[str, ...]] = (
 #: What kinesthetic teaching records: both arms' 10 angles and the two hand openings.
 KINESTHETIC_JOINTS: Final[tuple[str, ...]] = (*LEFT_ARM, *RIGHT_ARM, "LHand", "RHand")
 
-#: Reference postures (nao_facts.md §3, qibullet robot_posture.py), arms and head.
+#: Reference postures (nao_facts.md §3, qibullet robot_posture.py NaoPosture), arms and
+#: head. qibullet's ``Stand`` has both WristYaw at +0.10 (not mirrored) and HeadPitch -0.17.
 POSTURES: Final[dict[str, dict[str, float]]] = {
     "StandInit": {
         "HeadYaw": 0.0, "HeadPitch": 0.0,
@@ -93,11 +94,11 @@ POSTURES: Final[dict[str, dict[str, float]]] = {
         "RElbowRoll": 1.01, "RWristYaw": 0.0, "RHand": 0.25,
     },
     "Stand": {
-        "HeadYaw": 0.0, "HeadPitch": 0.0,
+        "HeadYaw": 0.0, "HeadPitch": -0.17,
         "LShoulderPitch": 1.4426, "LShoulderRoll": 0.2245, "LElbowYaw": -1.2023,
         "LElbowRoll": -0.4173, "LWristYaw": 0.10, "LHand": 0.30,
         "RShoulderPitch": 1.4426, "RShoulderRoll": -0.2245, "RElbowYaw": 1.2023,
-        "RElbowRoll": 0.4173, "RWristYaw": -0.10, "RHand": 0.30,
+        "RElbowRoll": 0.4173, "RWristYaw": 0.10, "RHand": 0.30,
     },
 }
 

@@ -19,9 +19,24 @@ from adapters.robot.naoqi_emulator import (
     Vec3,
 )
 from models.nao import JOINT_NAMES, JOINTS
+from models.nao import POSTURES as NAO_POSTURES
 from tests.procs import Proc
 
 qi = pytest.importorskip("qi")
+
+
+def test_postures_are_full_body_and_agree_with_models_nao() -> None:
+    """One source: every joint models.nao.POSTURES gives is the emulator's value, e.g.
+    qibullet's Stand (HeadPitch -0.17, both WristYaw +0.10)."""
+    assert set(NAO_POSTURES) <= set(POSTURES)
+    for name, values in POSTURES.items():
+        assert list(values) == list(JOINT_NAMES), name
+    for name, arms_head in NAO_POSTURES.items():
+        for joint, value in arms_head.items():
+            assert POSTURES[name][joint] == pytest.approx(JOINTS[joint].clamp(value)), (name, joint)
+    assert POSTURES["Stand"]["HeadPitch"] == pytest.approx(-0.17)
+    assert POSTURES["Stand"]["RWristYaw"] == pytest.approx(0.10)
+
 
 
 class IdealBody:

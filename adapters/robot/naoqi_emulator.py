@@ -65,6 +65,7 @@ from scipy.interpolate import PchipInterpolator
 from adapters.base import FatalAdapterError, import_optional
 from adapters.robot.naoqi import quiet_qi
 from models.nao import JOINT_NAMES, JOINTS
+from models.nao import POSTURES as NAO_POSTURES
 
 log = logging.getLogger(__name__)
 
@@ -87,31 +88,25 @@ CHAINS: Final[dict[str, tuple[str, ...]]] = {
 
 _LEGS: Final = CHAINS["LLeg"] + CHAINS["RLeg"]
 
-# Full-body predefined postures, radians, from qibullet's robot_posture.py (NaoPosture;
-# nao_facts.md §3 quotes its arm values). Order: JOINT_NAMES of models/nao.py.
-_POSTURE_VALUES: Final[dict[str, dict[str, float]]] = {
+# Full-body predefined postures, radians, from qibullet's robot_posture.py (NaoPosture).
+# Arms and head of StandInit and Stand are models.nao.POSTURES (one source); the legs,
+# and Crouch and StandZero, which models/nao.py does not define, are here.
+_LEG_VALUES: Final[dict[str, dict[str, float]]] = {
     "StandInit": {
-        "HeadYaw": 0.0, "HeadPitch": 0.0,
-        "LShoulderPitch": 1.40, "LShoulderRoll": 0.30, "LElbowYaw": -1.39, "LElbowRoll": -1.01,
-        "LWristYaw": 0.0, "LHand": 0.25,
-        "RShoulderPitch": 1.40, "RShoulderRoll": -0.30, "RElbowYaw": 1.39, "RElbowRoll": 1.01,
-        "RWristYaw": 0.0, "RHand": 0.25,
         "LHipYawPitch": 0.0, "LHipRoll": 0.0, "LHipPitch": -0.45, "LKneePitch": 0.70,
         "LAnklePitch": -0.35, "LAnkleRoll": 0.0,
         "RHipYawPitch": 0.0, "RHipRoll": 0.0, "RHipPitch": -0.45, "RKneePitch": 0.70,
         "RAnklePitch": -0.35, "RAnkleRoll": 0.0,
     },
     "Stand": {
-        "HeadYaw": 0.0, "HeadPitch": -0.17,
-        "LShoulderPitch": 1.4426, "LShoulderRoll": 0.2245, "LElbowYaw": -1.2023,
-        "LElbowRoll": -0.4173, "LWristYaw": 0.10, "LHand": 0.30,
-        "RShoulderPitch": 1.4426, "RShoulderRoll": -0.2245, "RElbowYaw": 1.2023,
-        "RElbowRoll": 0.4173, "RWristYaw": 0.10, "RHand": 0.30,
         "LHipYawPitch": -0.17, "LHipRoll": 0.1191, "LHipPitch": 0.1274, "LKneePitch": -0.0923,
         "LAnklePitch": 0.0874, "LAnkleRoll": -0.1108,
         "RHipYawPitch": -0.17, "RHipRoll": -0.1191, "RHipPitch": 0.1274, "RKneePitch": -0.0923,
         "RAnklePitch": 0.0874, "RAnkleRoll": 0.1108,
     },
+}
+_POSTURE_VALUES: Final[dict[str, dict[str, float]]] = {
+    **{name: {**NAO_POSTURES[name], **legs} for name, legs in _LEG_VALUES.items()},
     "StandZero": {
         **{name: 0.0 for name in JOINT_NAMES},
         "LShoulderRoll": 0.0087, "LElbowRoll": -0.0349,
@@ -129,8 +124,9 @@ _POSTURE_VALUES: Final[dict[str, dict[str, float]]] = {
         "RAnklePitch": -1.18, "RAnkleRoll": -0.077,
     },
 }
+#: Every posture over all 26 joints (JOINT_NAMES), clamped to the joints' limits.
 POSTURES: Final[dict[str, dict[str, float]]] = {
-    name: {j: JOINTS[j].clamp(v) for j, v in values.items()}
+    name: {j: JOINTS[j].clamp(values[j]) for j in JOINT_NAMES}
     for name, values in _POSTURE_VALUES.items()
 }
 
