@@ -12,6 +12,7 @@ that satisfies :class:`BusPort`, backed by a real Zenoh session; tests may hand 
 
 from __future__ import annotations
 
+import platform
 import threading
 from collections.abc import Callable
 from typing import Protocol, TypeVar
@@ -47,11 +48,18 @@ class FatalAdapterError(AdapterError):
 class MissingDependency(FatalAdapterError):
     """An optional SDK is not installed; the message names the pip extra to install."""
 
-    def __init__(self, package: str, extra: str) -> None:
-        super().__init__(
+    def __init__(self, package: str, extra: str, platforms: str | None = None) -> None:
+        message = (
             f"{package} is not installed: install it with `pip install 'naomi[{extra}]'` "
             f"(or `make run`, which installs every extra)"
         )
+        if platforms is not None:
+            here = f"{platform.system()} {platform.machine()}, Python {platform.python_version()}"
+            message += (
+                f"; {package} is published only for {platforms}, and the extra installs "
+                f"nothing elsewhere (this is {here})"
+            )
+        super().__init__(message)
         self.package = package
         self.extra = extra
 
@@ -82,14 +90,15 @@ class Adapter(Protocol):
     def close(self) -> None: ...
 
 
-def import_optional(module: str, extra: str) -> object:
-    """Import an optional SDK lazily, or raise :class:`MissingDependency`."""
+def import_optional(module: str, extra: str, platforms: str | None = None) -> object:
+    """Import an optional SDK lazily, or raise :class:`MissingDependency` naming the
+    extra to install (and ``platforms``, where the SDK has wheels, when it has not all)."""
     import importlib
 
     try:
         return importlib.import_module(module)
     except ImportError as err:
-        raise MissingDependency(module, extra) from err
+        raise MissingDependency(module, extra, platforms) from err
 
 
 # --------------------------------------------------------------------------- fake bus

@@ -75,6 +75,9 @@ LEGS: Final[tuple[str, ...]] = tuple(n for n in JOINT_NAMES if "Hip" in n or "Kn
 #: What naomi moves: ``halt`` kills the motion tasks on these joints.
 DRIVEN: Final[tuple[str, ...]] = (*HEAD, *LEFT_ARM, "LHand", *RIGHT_ARM, "RHand")
 
+#: Where ``qi`` has wheels (the ``naoqi`` extra's environment marker in pyproject.toml).
+QI_PLATFORMS: Final = "Linux x86_64 with CPython 3.11-3.12"
+
 #: ALMemory key holding this adapter's marker: gone after a NAOqi restart.
 MARKER_KEY: Final = "naomi/adapter/session"
 
@@ -404,7 +407,7 @@ class NaoqiBackend:
     # ----------------------------------------------------------------- lifecycle
 
     def setup(self) -> None:
-        qi: Any = import_optional("qi", "naoqi")
+        qi: Any = import_optional("qi", "naoqi", QI_PLATFORMS)
         quiet_qi(qi)
         old, self._link = self._link, None
         if old is not None:

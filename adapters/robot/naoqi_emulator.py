@@ -63,7 +63,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from adapters.base import FatalAdapterError, import_optional
-from adapters.robot.naoqi import quiet_qi
+from adapters.robot.naoqi import QI_PLATFORMS, quiet_qi
 from models.nao import JOINT_NAMES, JOINTS
 from models.nao import POSTURES as NAO_POSTURES
 
@@ -989,7 +989,7 @@ class NaoqiEmulator:
 
     def start(self) -> str:
         """Build the body, start the motion cycle, listen and register; returns the URL."""
-        qi: Any = import_optional("qi", "naoqi")
+        qi: Any = import_optional("qi", "naoqi", QI_PLATFORMS)
         quiet_qi(qi)
         self._body = self._body_factory()
         self.core = MotionCore(self._body)
