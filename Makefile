@@ -8,12 +8,12 @@ STAMP  := $(VENV)/.installed
 EXTRAS := sim,naoqi,asr,plot,camera,web,dev
 PYTEST_ARGS ?=
 
-.PHONY: run test test-slow lint demo bench system-deps clean
+.PHONY: run test test-slow lint demo bench system-deps constraints clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[$(EXTRAS)]'
+	$(BIN)/python -m pip install -q -c constraints.txt -e '.[$(EXTRAS)]'
 	@touch $@
 
 # espeak-ng and sox make real audio for the speech tests; installed when missing and root.
@@ -49,6 +49,15 @@ system-deps:
 	    echo "chromium missing and not root: the browser tests will say they are skipped"; \
 	  fi; \
 	fi
+
+# Rewrite constraints.txt from what .venv holds (docs/DEVELOPING.md, "Pinned versions").
+constraints:
+	@test -x $(BIN)/python || { echo "no $(VENV): make test first"; exit 1; }
+	@{ echo '# Versions of a known-good install (make'"'"'s install uses: pip install -c constraints.txt).'; \
+	  echo '# Refresh: see docs/DEVELOPING.md, "Pinned versions".'; \
+	  $(BIN)/python -m pip freeze --exclude-editable | grep -iv '^naomi[= ]'; } > constraints.txt.new
+	@mv constraints.txt.new constraints.txt
+	@echo "constraints.txt: $$(grep -vc '^#' constraints.txt) pinned packages"
 
 run: $(STAMP)
 	$(BIN)/naomi run --config config.yaml
