@@ -48,10 +48,11 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Final, TextIO
+from typing import Any, Final, TextIO
 
 import numpy as np
 from numpy.typing import NDArray
+from tqdm import tqdm
 
 from app.config import RecognitionSettings
 from app.recognition import CLASSIFIER_RATE_HZ, classifier_from_settings
@@ -172,27 +173,52 @@ N_HOLDOUT_GROUPS: Final[int] = 4
 # --------------------------------------------------------------------------- progress
 
 
-class Progress:
-    """A one-line text progress bar on a stream (stderr by default)."""
+#: tqdm's meter without the bar, for streams that are not terminals.
+_PLAIN_METER: Final = (
+    "{desc}{n_fmt}/{total_fmt} {percentage:3.0f} % [{elapsed}<{remaining}, {rate_fmt}]"
+)
 
-    def __init__(self, total: int, stream: TextIO | None = None, width: int = 30) -> None:
+
+class Progress:
+    """Progress of ``total`` units on a stream (stderr by default), with rate and ETA.
+
+    On a terminal, a tqdm bar redrawn in place. Elsewhere (a log file, a pipe, CI) no
+    carriage returns: one plain line each time another tenth of the work is done,
+    ``done/total percent [elapsed<remaining, rate] message``.
+    """
+
+    def __init__(self, total: int, stream: TextIO | None = None, desc: str = "") -> None:
         self.total = max(int(total), 1)
         self.done = 0
         self.stream = stream if stream is not None else sys.stderr
-        self.width = width
+        self.desc = desc
         self.t0 = time.perf_counter()
+        self._tenths = 0
+        isatty = getattr(self.stream, "isatty", None)
+        self._bar: Any = (
+            tqdm(total=self.total, file=self.stream, desc=desc or None, dynamic_ncols=True)
+            if callable(isatty) and isatty()
+            else None
+        )
 
     def step(self, message: str = "", n: int = 1) -> None:
-        """Mark ``n`` more units done and redraw."""
-        self.done = min(self.done + n, self.total)
-        filled = round(self.width * self.done / self.total)
-        bar = "#" * filled + "." * (self.width - filled)
-        elapsed = time.perf_counter() - self.t0
-        end = "\n" if self.done >= self.total else ""
-        self.stream.write(
-            f"\r[{bar}] {self.done}/{self.total} {elapsed:5.0f} s {message[:40]:<40}{end}"
-        )
-        self.stream.flush()
+        """Mark ``n`` more units done (``message``: what was just done)."""
+        before, self.done = self.done, min(self.done + n, self.total)
+        if self._bar is not None:
+            self._bar.set_postfix_str(message[:40], refresh=False)
+            self._bar.update(self.done - before)
+            if self.done >= self.total:
+                self._bar.close()
+            return
+        tenths = 10 * self.done // self.total
+        if tenths > self._tenths:
+            self._tenths = tenths
+            meter = tqdm.format_meter(
+                self.done, self.total, time.perf_counter() - self.t0, prefix=self.desc,
+                bar_format=_PLAIN_METER,
+            )
+            self.stream.write(f"{meter} {message}".rstrip() + "\n")
+            self.stream.flush()
 
 
 class _Silent(Progress):

@@ -26,13 +26,31 @@ def test_score_counts_and_per_class_table() -> None:
     assert b.precision == pytest.approx(0.5) and b.recall == 1.0
 
 
-def test_progress_bar_writes_one_line_per_run() -> None:
-    out = io.StringIO()
-    bar = evaluate.Progress(4, stream=out, width=8)
+def test_progress_off_a_terminal_writes_plain_lines_with_an_eta() -> None:
+    out = io.StringIO()  # not a terminal: no carriage returns, a line per tenth done
+    bar = evaluate.Progress(20, stream=out)
+    for i in range(20):
+        bar.step(f"fold {i}")
+    lines = out.getvalue().splitlines()
+    assert "\r" not in out.getvalue()
+    assert len(lines) == 10
+    assert lines[0].startswith("2/20  10 % [") and "<" in lines[0] and lines[0].endswith("fold 1")
+    assert lines[-1].startswith("20/20 100 % [")
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_on_a_terminal_is_a_tqdm_bar_redrawn_in_place() -> None:
+    out = _Terminal()
+    bar = evaluate.Progress(4, stream=out)
     for _ in range(4):
-        bar.step("working")
+        bar.step("working", 2)  # past the total: clamped
     text = out.getvalue()
-    assert "[########] 4/4" in text and text.endswith("\n")
+    assert "\r" in text and "4/4" in text and "working" in text
+    assert bar.done == 4
 
 
 def test_class_lists_are_disjoint_and_name_dataset_motions() -> None:

@@ -115,10 +115,16 @@ def _jsonable(obj: Any) -> Any:
 
 def _library(args: argparse.Namespace, data: Path) -> int:
     from app import eval_library
+    from app.evaluate import Progress
 
-    def progress(i: int, n: int) -> None:
-        if not args.quiet and (i == n or i % 50 == 0):
-            print(f"  {i}/{n} trials", file=sys.stderr)
+    bars: list[Progress] = []
+
+    def progress(i: int, n: int) -> None:  # trial i of n; each run counts from 1 again
+        if args.quiet:
+            return
+        if not bars or bars[-1].total != n or i <= bars[-1].done:
+            bars.append(Progress(n, desc="trials "))
+        bars[-1].step(n=i - bars[-1].done)
 
     config = getattr(args, "config", None)
     try:
