@@ -33,13 +33,9 @@ HELP = "the child profiles: list, add, show, rename, delete, export, use"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from app.commands.movements import _common_options
+    from app.commands.movements import _action_parsers
 
-    common = _common_options()
-    sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
-
-    def action(name: str, help_: str) -> argparse.ArgumentParser:
-        return sub.add_parser(name, help=help_, description=help_, parents=[common])
+    action = _action_parsers(p)
 
     sp = action("list", "print the child profiles, one per line")
     sp.add_argument("--json", action="store_true", help="a JSON array of profiles")

@@ -26,6 +26,7 @@ import datetime as _dt
 import difflib
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -66,13 +67,20 @@ def _common_options() -> argparse.ArgumentParser:
     return parent
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
+def _action_parsers(p: argparse.ArgumentParser) -> Callable[[str, str], argparse.ArgumentParser]:
+    """``action(name, help)``: adds the action ``name`` to ``p`` (its required ``ACTION``
+    argument) and returns its parser, which takes the common options too."""
     common = _common_options()
     sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
 
     def action(name: str, help_: str) -> argparse.ArgumentParser:
         return sub.add_parser(name, help=help_, description=help_, parents=[common])
 
+    return action
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    action = _action_parsers(p)
     sp = action("list", "print the stored movements, one name per line")
     fmt = sp.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true", help="a JSON array of names")

@@ -18,13 +18,9 @@ HELP = "the recorded sessions: list, show (measures), export (CSV/JSON for resea
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from app.commands.movements import _common_options
+    from app.commands.movements import _action_parsers
 
-    common = _common_options()
-    sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
-
-    def action(name: str, help_: str) -> argparse.ArgumentParser:
-        return sub.add_parser(name, help=help_, description=help_, parents=[common])
+    action = _action_parsers(p)
 
     sp = action("list", "print the sessions, newest first")
     sp.add_argument("--child", default=None, metavar="ID", help="only this child's")
