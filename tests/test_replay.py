@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import itertools
 import json
+import queue
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pytest
@@ -29,6 +31,19 @@ from models.human import perform
 
 KG_TRIAL = "kinder-gator/Children/POSE-p103_03-Wave-your-hand-1455370172442.csv"
 MSR_SEQ = "msr-action3d/a01_s01_e01_skeleton3D.txt"
+T = TypeVar("T")
+
+
+def _take(q: queue.SimpleQueue[T], n: int, seconds: float) -> list[T]:
+    """Up to ``n`` items of ``q``, as many as arrive within ``seconds``."""
+    out: list[T] = []
+    deadline = time.monotonic() + seconds
+    while len(out) < n and time.monotonic() < deadline:
+        try:
+            out.append(q.get(timeout=0.5))
+        except queue.Empty:
+            continue
+    return out
 
 
 def frames(n: int = 10, seed: int = 0) -> list[SkeletonFrame]:
@@ -388,8 +403,6 @@ def test_naomi_record_refuses_to_overwrite(tmp_path: Path) -> None:
 def test_the_replay_adapter_runs_as_its_own_process_over_zenoh(
     tmp_path: Path, port: int, shared_data: Path
 ) -> None:
-    import queue
-
     from app.bus import Bus
     from app.config import load_config
     from tests.procs import Proc, write_config
@@ -418,13 +431,7 @@ def test_the_replay_adapter_runs_as_its_own_process_over_zenoh(
         )
         try:
             proc.wait_for(lambda line: "skeleton adapter replay ready" in line, 60.0)
-            frames: list[SkeletonFrame] = []
-            deadline = time.monotonic() + 30.0
-            while len(frames) < 60 and time.monotonic() < deadline:
-                try:
-                    frames.append(got.get(timeout=0.5))
-                except queue.Empty:
-                    continue
+            frames = _take(got, 60, 30.0)
         finally:
             code = proc.stop()
             if proc.popen.stdout is not None:
@@ -452,8 +459,6 @@ def test_a_replayed_real_person_drives_imitation(
     """A Kinder-Gator child's wave and an MSR Action3D sequence, replayed into the
     daemon: it finds the user, imitates, and every joint command is within NAO's limits."""
     pytest.importorskip("models.recognition", reason="the daemon needs models/recognition")
-    import queue
-
     from adapters.messages import SUFFIX_COMMAND, SUFFIX_FSM_STATE, JointCommand, StateChanged
     from app.bus import Bus
     from app.config import load_config
@@ -480,12 +485,7 @@ def test_a_replayed_real_person_drives_imitation(
         with Bus(cfg, role="client") as bus:
             bus.subscribe(SUFFIX_COMMAND, JointCommand, commands.put)
             bus.subscribe(SUFFIX_FSM_STATE, StateChanged, states.put)
-            deadline = time.monotonic() + 60.0
-            while len(got) < 120 and time.monotonic() < deadline:  # a pass of the trial
-                try:
-                    got.append(commands.get(timeout=0.5))
-                except queue.Empty:
-                    continue
+            got = _take(commands, 120, 60.0)  # a pass of the trial
     finally:
         code = proc.stop()
         if proc.popen.stdout is not None:
