@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 import threading
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 import pytest
@@ -183,18 +183,24 @@ def test_angle_interpolation_blocks_for_its_duration_and_ends_on_the_keyframe(
     assert c.get_angles(["HeadYaw", "HeadPitch"], True) == pytest.approx([-0.2, 0.2])
 
 
+def in_background(call: Callable[[], object]) -> threading.Event:
+    """Run ``call`` on a daemon thread; the event is set when it returns."""
+    done = threading.Event()
+
+    def run() -> None:
+        call()
+        done.set()
+
+    threading.Thread(target=run, daemon=True).start()
+    return done
+
+
 def test_a_newer_task_takes_the_joint_from_a_running_interpolation(
     core: tuple[MotionCore, IdealBody],
 ) -> None:
     c, _ = core
     stand(c)
-    done = threading.Event()
-
-    def interpolate() -> None:
-        c.angle_interpolation("HeadYaw", [1.5], [3.0], True)
-        done.set()
-
-    threading.Thread(target=interpolate, daemon=True).start()
+    done = in_background(lambda: c.angle_interpolation("HeadYaw", [1.5], [3.0], True))
     time.sleep(0.3)
     c.set_angles("HeadYaw", -0.3, 1.0)
     assert done.wait(1.0), "the interpolation should end when its joint is taken"
@@ -206,13 +212,7 @@ def test_kill_tasks_makes_blocking_calls_return_and_holds(
 ) -> None:
     c, _ = core
     stand(c)
-    done = threading.Event()
-
-    def interpolate() -> None:
-        c.angle_interpolation("LArm", [0.0] * 6, [3.0] * 6, True)
-        done.set()
-
-    threading.Thread(target=interpolate, daemon=True).start()
+    done = in_background(lambda: c.angle_interpolation("LArm", [0.0] * 6, [3.0] * 6, True))
     time.sleep(0.4)
     c.kill_tasks_using_resources(["LShoulderPitch"])
     assert done.wait(1.0)
