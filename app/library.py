@@ -324,6 +324,9 @@ class MovementLibrary:
             self._base_key, self.cfg.resolve(path) if path else DECISION_RULE_FILE
         )
         clf.decision_rule = rule
+        # calibrated on the built-in movements: a movement taught from a few
+        # demonstrations is answered by the classifier's own unknown rule
+        clf.decision_rule_movements = frozenset(self._builtin()) if rule else None
         if rule is None:
             log.warning(
                 "no decision rule calibrated for this classifier (settings or code differ "

@@ -288,6 +288,21 @@ class WireClient:
             timeout, (after or {}).get("says", 0), f"the robot saying {line_id!r}",
         )
 
+    def answer_yes_if_asked(
+        self, movement: str, timeout: float = 30.0, after: dict[str, int] | None = None
+    ) -> tuple[Record, bool]:
+        """The answer to "do you know this movement?" when ``movement`` is expected:
+        ``recognized``, or — when the robot is only fairly sure and asks "Is it
+        <movement>?" (``confirm``) — the child's "yes" and the ``recognized`` that
+        follows. Returns (the ``recognized``/``unknown`` event, whether it was asked)."""
+        first = self.wait_event({"recognized", "unknown", "confirm"}, timeout, after)
+        if first["kind"] != "confirm":
+            return first, False
+        assert first.get("movement") == movement, f"asked about the wrong movement: {first}"
+        self.wait_state("confirm", timeout, after)
+        self.say("yes")
+        return self.wait_event({"recognized", "unknown"}, timeout, after), True
+
     def state_path(self, after: dict[str, int] | None = None) -> list[str]:
         return [s["state"] for s in self.states.since((after or {}).get("states", 0))]
 

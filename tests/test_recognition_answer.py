@@ -85,8 +85,23 @@ def test_decision_features_and_a_rule_that_asks(clf: MovementClassifier) -> None
         again = MovementClassifier.from_arrays(clf.to_arrays())
         assert again.decision_rule is not None
         assert {r.decision for r in again.predict_with_confidence(windows)} == {"ask"}
+        # a rule calibrated for some movements only: the others (e.g. taught since,
+        # from a few demonstrations) get the classifier's own known / unknown answer
+        clf.decision_rule_movements = frozenset({"raise_arms"})
+        answers = clf.predict_with_confidence(windows)
+        for r in answers:
+            assert r.decision == ("ask" if r.best == "raise_arms" else r.decision)
+            if r.best != "raise_arms":
+                assert r.decision in ("known", "unknown")
+        assert {r.best for r in answers} - {"raise_arms"}, "some windows of other movements"
+        clf.rename_class("raise_arms", "arms_up")
+        assert clf.decision_rule_movements == frozenset({"arms_up"})
+        again = MovementClassifier.from_arrays(clf.to_arrays())
+        assert again.decision_rule_movements == frozenset({"arms_up"})
+        clf.rename_class("arms_up", "raise_arms")
     finally:
         clf.decision_rule = None
+        clf.decision_rule_movements = None
 
 
 def test_teaching_a_movement_the_background_holds_drops_that_background() -> None:

@@ -283,17 +283,20 @@ def test_story_goodbye_is_recognised_then_a_new_movement_is_taught(world: Deploy
     child.perform("goodbye", 10.0, settle=False)
     wait_until("the wave under way", lambda: now() > t_end + child.wall(0.8), WAIT)
     c.say("do you know this movement?")
-    answer = c.wait_event({"recognized", "unknown"}, WAIT, m)
+    # sure: "That's goodbye!"; fairly sure: "Is it goodbye?" — "yes" (the shipped
+    # decision rule asks about some synthetic waves too)
+    answer, asked = c.answer_yes_if_asked("goodbye", WAIT, m)
     assert (answer["kind"], answer.get("movement")) == ("recognized", "goodbye"), answer
     reproduced = c.wait_event("reproduced", WAIT, m)
     c.wait_state("imitate", WAIT, m)
-    assert c.state_path(m) == ["record", "classify", "reproduce", "imitate"]
+    confirm = ["confirm"] if asked else []
+    assert c.state_path(m) == ["record", "classify", *confirm, "reproduce", "imitate"]
     assert (reproduced["movement"], reproduced["ok"]) == ("goodbye", True)
     played = motions(c, m)
     assert len(played) == 1, played
     waved = spread(states_between(c, played[0]["_at"], reproduced["_at"]), ARMS)
     assert waved > MOVED, f"the robot's arms moved {waved:.2f} rad reproducing goodbye"
-    assert c.lines_said(m)[:2] == ["query_watch", "recognized"]
+    assert c.lines_said(m)[:2] == ["query_watch", "confirm" if asked else "recognized"]
     assert "goodbye" in [s["text"] for s in c.says.since(m["says"])][1]
 
     # 3. a movement it does not know: it says so and asks to be taught
@@ -340,7 +343,7 @@ def test_story_goodbye_is_recognised_then_a_new_movement_is_taught(world: Deploy
     t0 = now()
     wait_until("the punches under way", lambda: now() > t0 + child.wall(0.8), WAIT)
     c.say("do you know this movement?")
-    answer = c.wait_event({"recognized", "unknown"}, WAIT, m)
+    answer, _ = c.answer_yes_if_asked("boxing", WAIT, m)
     assert (answer["kind"], answer.get("movement")) == ("recognized", "boxing"), answer
     c.wait_event("reproduced", WAIT, m, movement="boxing")
     c.wait_state("imitate", WAIT, m)

@@ -287,6 +287,10 @@ class MovementClassifier:
         #: confidence (:mod:`models.recognition.decision`); None: the unknown rule
         #: alone answers known or unknown, with the posterior as confidence.
         self.decision_rule: DecisionRule | None = None
+        #: The movements the decision rule was calibrated for (None: every movement);
+        #: a window whose best movement is another one (e.g. taught since, from a few
+        #: demonstrations) is answered by the classifier's own unknown rule.
+        self.decision_rule_movements: frozenset[str] | None = None
         #: Background classes the last :meth:`add_class` dropped (the taught movement
         #: looked like them).
         self.dropped_background_: list[str] = []
@@ -463,6 +467,8 @@ class MovementClassifier:
             raise ValueError(f"name {name!r} is not a known class (known: {self.classes_})")
         removed = self._training.remove(name)
         self._personal = {u: ex.without(name) for u, ex in self._personal.items()}
+        if self.decision_rule_movements is not None:
+            self.decision_rule_movements = self.decision_rule_movements - {name}
         if not len(self._training):
             self._state = None
             self.classes_ = []
@@ -493,6 +499,8 @@ class MovementClassifier:
         self._training.rename(old, new)
         self._personal = {u: ex.renamed(old, new) for u, ex in self._personal.items()}
         self._personal_states.clear()
+        if self.decision_rule_movements is not None and old in self.decision_rule_movements:
+            self.decision_rule_movements = (self.decision_rule_movements - {old}) | {new}
         self._state = dataclasses.replace(
             state,
             members=tuple(m.reorder(order) for m in state.members),
@@ -849,15 +857,18 @@ class MovementClassifier:
         window is not novel) or unknown, with the posterior of the best movement."""
         mask = movement_mask(self.classes_)
         evaluated = self._evaluate(windows, user)
-        answers: list[tuple[Decision, float]]
+        answers: list[tuple[Decision, float]] = []
+        for post, nov, _ in evaluated:
+            c = best_movement(post, mask)
+            known = nov <= 1.0 and int(np.argmax(post)) == c
+            answers.append(("known" if known else "unknown", float(post[c])))
         if self.decision_rule is not None:
-            answers = self.decision_rule.decide(np.stack([f for _, _, f in evaluated]))
-        else:
-            answers = []
-            for post, nov, _ in evaluated:
-                c = best_movement(post, mask)
-                known = nov <= 1.0 and int(np.argmax(post)) == c
-                answers.append(("known" if known else "unknown", float(post[c])))
+            ruled = self.decision_rule.decide(np.stack([f for _, _, f in evaluated]))
+            calibrated = self.decision_rule_movements
+            for i, (post, _, _) in enumerate(evaluated):
+                best = str(self.classes_[best_movement(post, mask)])
+                if calibrated is None or best in calibrated:
+                    answers[i] = ruled[i]
         out = []
         for (post, _, _), (decision, confidence) in zip(evaluated, answers, strict=True):
             best = str(self.classes_[best_movement(post, mask)])
@@ -976,6 +987,8 @@ class MovementClassifier:
             out[f"novelty.{key}"] = value
         if self.decision_rule is not None:
             out["decision.rule"] = np.array(self.decision_rule.to_json())
+        if self.decision_rule_movements is not None:
+            out["decision.movements"] = np.array(json.dumps(sorted(self.decision_rule_movements)))
         return out
 
     @classmethod
@@ -1021,6 +1034,10 @@ class MovementClassifier:
             clf.classes_ = classes
             if "decision.rule" in arrays:
                 clf.decision_rule = DecisionRule.from_json(str(np.asarray(arrays["decision.rule"])))
+            if "decision.movements" in arrays:
+                clf.decision_rule_movements = frozenset(
+                    json.loads(str(np.asarray(arrays["decision.movements"])))
+                )
         except KeyError as err:
             raise ValueError(
                 f"arrays: missing {err} (not saved by MovementClassifier.to_arrays)"
