@@ -115,6 +115,21 @@ def test_teaching_a_movement_the_background_holds_drops_that_background() -> Non
     assert background_label("kick") in clf.classes_  # the others stay
     later = [_perf("punch", 9100 + k) for k in range(3)]
     assert [r.best for r in clf.predict_with_confidence(later)].count("boxing") >= 2
+    # a rule calibrated on the other movements that rejects everything: the taught
+    # movement is still answered (known by the classifier's own rule, or asked about
+    # when it leads the movements), the others are not
+    d = len(DECISION_FEATURES)
+    z = np.zeros(d)
+    clf.decision_rule = DecisionRule(
+        DECISION_FEATURES, z, np.ones(d), z, -10.0, z, -10.0, known_at=0.9, ask_at=0.5
+    )
+    clf.decision_rule_movements = frozenset(MOVES)
+    answers = clf.predict_with_confidence(later)
+    assert all(r.decision in ("known", "ask") for r in answers if r.best == "boxing")
+    assert any(r.best == "boxing" for r in answers)
+    mine, _ = _set(MOVES, 1, 9300)
+    assert {r.decision for r in clf.predict_with_confidence(mine)} == {"unknown"}
+    clf.decision_rule, clf.decision_rule_movements = None, None
     # a movement unlike any background class drops none
     clf.add_class("arms_out", [_perf("airplane", 9200 + k) for k in range(3)])
     assert clf.dropped_background_ == []

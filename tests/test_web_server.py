@@ -29,7 +29,7 @@ from typing import Any
 import pytest
 
 pytest.importorskip("starlette")
-pytest.importorskip("httpx")
+pytest.importorskip("starlette.testclient")  # httpx2 or httpx
 
 from starlette.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect

@@ -153,6 +153,12 @@ def _nb(members: Sequence[DbmmMember]) -> NaiveBayesMember:
     return nb
 
 
+#: With a decision rule: a movement outside the rule's movements (taught since) that
+#: the unknown rule rejects is asked about when it takes at least this share of the
+#: movements' posterior.
+ASK_TAUGHT_SHARE: Final[float] = 0.5
+
+
 class MovementClassifier:
     """Recognise movements from skeleton windows, or answer unknown.
 
@@ -852,9 +858,13 @@ class MovementClassifier:
         """One :class:`Recognition` per window, with ``user``'s own examples if given.
 
         With a :attr:`decision_rule`, the rule answers known / ask / unknown with the
-        probability that the answer is right; without one, the unknown rule answers
-        known (a movement, not a background class, is the most probable class and the
-        window is not novel) or unknown, with the posterior of the best movement."""
+        probability that the answer is right (for the movements of
+        :attr:`decision_rule_movements`); without one, and for the other movements, the
+        unknown rule answers known (a movement, not a background class, is the most
+        probable class and the window is not novel) or unknown, with the posterior of
+        the best movement — with a rule, a movement outside its movements that the
+        unknown rule rejects but that takes at least ``ASK_TAUGHT_SHARE`` of the
+        movements' posterior is asked about (confidence: that share; not calibrated)."""
         mask = movement_mask(self.classes_)
         evaluated = self._evaluate(windows, user)
         answers: list[tuple[Decision, float]] = []
@@ -866,9 +876,18 @@ class MovementClassifier:
             ruled = self.decision_rule.decide(np.stack([f for _, _, f in evaluated]))
             calibrated = self.decision_rule_movements
             for i, (post, _, _) in enumerate(evaluated):
-                best = str(self.classes_[best_movement(post, mask)])
-                if calibrated is None or best in calibrated:
+                c = best_movement(post, mask)
+                if calibrated is None or str(self.classes_[c]) in calibrated:
                     answers[i] = ruled[i]
+                elif answers[i][0] == "unknown":
+                    # a taught movement is the most probable of the movements, but the
+                    # window is novel for it or a background class is more probable: a
+                    # movement taught from a few demonstrations of one style has neither
+                    # a calibrated rule nor a background of its own, so when it clearly
+                    # leads the movements it is asked about ("Is it …?") instead
+                    share = float(post[c] / max(float(post @ mask), 1e-12))
+                    if share >= ASK_TAUGHT_SHARE:
+                        answers[i] = ("ask", share)
         out = []
         for (post, _, _), (decision, confidence) in zip(evaluated, answers, strict=True):
             best = str(self.classes_[best_movement(post, mask)])
