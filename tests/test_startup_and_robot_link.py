@@ -81,6 +81,11 @@ def test_status_answers_while_training_and_a_signal_then_stops_cleanly(
         with client(port) as c:
             st = status_of(c)
             assert st["state"] == "starting", st
+            deadline = time.monotonic() + 60.0  # "not started" until the library begins
+            while "classifier" not in (st.get("doing") or "") and time.monotonic() < deadline:
+                time.sleep(0.1)
+                st = status_of(c)
+                assert st["state"] == "starting", st
             assert "classifier" in (st.get("doing") or ""), st
             assert st["movements"] == []
             time.sleep(1.0)  # well inside the training
