@@ -1,78 +1,30 @@
 """The wire keys for children, sessions and reports, as the page uses them.
 
-Agreed in the contract for the therapist's side (children, sessions, progress report,
-copy-me game); the daemon implements them with models of its own in
-:mod:`adapters.messages`. The page validates what it sends with the models below — or,
-where :data:`adapters.messages.PAYLOADS` has the daemon's model for the key, with that
-one (:meth:`app.web.link.WireLink.publish`) — and reads answers leniently: unknown
-fields are ignored, so a newer daemon does not break an older page.
+The page publishes with the daemon's own models (:mod:`adapters.messages`) and reads
+the answers with the lenient copies below: unknown fields are ignored, so that a newer
+daemon does not break an older page (the daemon's models forbid unknown fields).
 """
 
 from __future__ import annotations
 
-import unicodedata
 from collections.abc import Callable
-from typing import Annotated, Any, Final, Literal
+from typing import Any, Final
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field
 
 from adapters import messages
-from adapters.messages import Message, Time
 
-SUFFIX_CHILDREN: Final = "children"
-SUFFIX_SESSIONS: Final = "sessions"
-SUFFIX_REPORT: Final = "report"
-SUFFIX_SET_CHILD: Final = "control/child"
-SUFFIX_ADD_CHILD: Final = "control/child/add"
+SUFFIX_CHILDREN: Final = messages.SUFFIX_CHILDREN
+SUFFIX_SESSIONS: Final = messages.SUFFIX_SESSIONS
+SUFFIX_REPORT: Final = messages.SUFFIX_REPORT
+SUFFIX_SET_CHILD: Final = messages.SUFFIX_CHILD
+SUFFIX_ADD_CHILD: Final = messages.SUFFIX_ADD_CHILD
 
-#: Longest child id (characters), as agreed.
-MAX_CHILD_ID: Final = 32
-
-
-def _agreed_child_id(value: object) -> str:
-    """The agreed rule for a child's id: 1 to 32 characters, each a lower-case letter
-    of any alphabet, a digit, ``_`` or ``-``, the first a letter or a digit, in Unicode
-    NFC (``ana``, ``joão-2``, ``p07``). Raises ValueError saying why not."""
-    if not isinstance(value, str):
-        raise ValueError(f"child id must be a string, got {type(value).__name__}")
-    if not value:
-        raise ValueError("child id is empty")
-    if len(value) > MAX_CHILD_ID:
-        raise ValueError(f"child id is {len(value)} characters long; at most {MAX_CHILD_ID}")
-    for ch in value:
-        if not (ch in "_-" or ch.isdigit() or (ch.isalpha() and ch == ch.lower())):
-            raise ValueError(f"child id {value!r} contains {ch!r}: an id is lower-case "
-                             "letters, digits, '_' and '-' (e.g. ana or p07)")
-    if value[0] in "_-":
-        raise ValueError(f"child id {value!r} must start with a letter or a digit")
-    if unicodedata.normalize("NFC", value) != value:
-        raise ValueError(f"child id {value!r} is not in Unicode normal form NFC")
-    return value
-
-
-#: ``child_id(value) -> value`` or ValueError: the daemon's own rule
-#: (``adapters.messages.validate_child_id``) where the contract module has it, else the
-#: agreed rule above.
-child_id: Callable[[object], str] = getattr(messages, "validate_child_id", _agreed_child_id)
-ChildId = Annotated[str, AfterValidator(child_id)]
-
-
-class SetChild(Message):
-    """``control/child``: the child of the session that starts now."""
-
-    t: Time
-    child: ChildId
-
-
-class AddChild(Message):
-    """``control/child/add``: create a child's profile."""
-
-    t: Time
-    id: ChildId
-    display_name: str | None = Field(default=None, max_length=64)
-    birth_year: int | None = Field(default=None, ge=1900, le=2100)
-    dominant_arm: Literal["left", "right"] | None = None
-    notes: str | None = Field(default=None, max_length=2000)
+#: ``child_id(value) -> value`` or ValueError: the daemon's own rule.
+child_id: Callable[[object], str] = messages.validate_child_id
+#: What the page publishes: the daemon's own models.
+SetChild = messages.SetChild
+AddChild = messages.AddChild
 
 
 class _Answer(BaseModel):
