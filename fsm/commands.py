@@ -185,7 +185,6 @@ PHRASES: Final[Mapping[str, Mapping[str, tuple[str, ...]]]] = {
         ),
         "stop_game": (
             "end the game",
-            "end of the game",
             "the game is over",
             "no more games",
             "stop the game",
