@@ -468,7 +468,13 @@ def test_a_daemon_that_is_away_shows_offline_and_the_page_reconnects(
         own = p.context.new_page()
         own.goto(f"http://127.0.0.1:{own_port}/")
         own.wait_for_function("window.__naomi.online === true", timeout=SHOW)
-        assert own.inner_text("#state-title") == p.inner_text("#state-title")
+        # both pages follow the same daemon: they agree once its start-up states settle
+        for pg in (p, own):
+            wait_title(pg, "^(Waiting for the child|Watching and copying)$")
+        deadline = now() + SHOW / 1000.0
+        while own.inner_text("#state-title") != p.inner_text("#state-title"):
+            assert now() < deadline, (own.inner_text("#state-title"), p.inner_text("#state-title"))
+            time.sleep(0.1)
         assert d2.stop() == 0, d2.output()[-3000:]
         assert "Traceback" not in d2.output(), d2.output()[-3000:]
 
