@@ -67,7 +67,9 @@ def start(tmp: Path, store: Path, cache: Path) -> tuple[float, float, list[str]]
 
 
 def learn_three(store: Path, cache: Path) -> None:
-    """Three lessons of synthetic demonstrations, stored as the daemon's library does."""
+    """Three lessons of synthetic demonstrations, learned as the daemon's library does
+    (set up first, as the daemon's is before any lesson: each lesson also updates the
+    classifier cache)."""
     from app.config import config_from_dict
     from app.library import MovementLibrary
     from app.store import Store
@@ -78,6 +80,7 @@ def learn_three(store: Path, cache: Path) -> None:
                             "library": {"builtin": True, "cache": str(cache)}})
     with Store(store) as s:
         lib = MovementLibrary(cfg, s)
+        lib.setup()
         for k, movement in enumerate(("punch", "arm_circles", "swim")):
             demos = []
             for rep in range(3):
