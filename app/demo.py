@@ -231,12 +231,22 @@ def _story(daemon: Any, child: Any, n: Narrator, scale: float, gif: Path | None)
     sleep(3.0)
     n.line("demo", "the robot mirrors her arms (every skeleton frame → robot/command)")
 
+    def answer_yes_if_asked(movement: str) -> Event | None:
+        """The answer; when the robot is only fairly sure it asks "Is it …?", and the
+        child, who did show that movement, says yes."""
+        ev = n.wait_event({"recognized", "unknown", "confirm"}, wait)
+        if ev is not None and ev.kind == "confirm" and ev.field("movement") == movement:
+            n.wait_state("confirm", wait)
+            utter("yes")
+            ev = n.wait_event({"recognized", "unknown"}, wait)
+        return ev
+
     # 2. a known movement: goodbye
     act("goodbye", 7.0)
     sleep(0.8)
     n.drain()
     utter("Hello robot, do you know this movement?")
-    ev = n.wait_event({"recognized", "unknown"}, wait)
+    ev = answer_yes_if_asked("goodbye")
     o.recognized_first = (
         ev.field("movement") if ev is not None and ev.kind == "recognized" else None
     )
@@ -282,7 +292,7 @@ def _story(daemon: Any, child: Any, n: Narrator, scale: float, gif: Path | None)
     sleep(0.8)
     n.drain()
     utter("do you know this movement?")
-    ev = n.wait_event({"recognized", "unknown"}, wait)
+    ev = answer_yes_if_asked(NEW_NAME)
     o.recognized_later = (
         ev.field("movement") if ev is not None and ev.kind == "recognized" else None
     )
