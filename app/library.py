@@ -42,6 +42,7 @@ from app.store import Store, StoredMovement
 from fsm.commands import normalise_name
 from fsm.interfaces import Classification, Demo, Motion
 from models.body import JOINTS, N_JOINTS
+from models.gaps import fill_nan_columns
 from models.generalize import Signature, generalize
 from models.nao import IMITATION_JOINTS
 from models.retarget import Retargeter
@@ -87,9 +88,9 @@ def torso_relative(frames: FloatArray) -> FloatArray:
     arr = np.asarray(frames, dtype=np.float64)
     if arr.ndim != 3 or arr.shape[1:] != (N_JOINTS, 3):
         raise ValueError(f"frames must have shape (T, 15, 3), got {arr.shape}")
-    torso = _fill_nan(arr[:, JOINTS.index("torso"), :])
+    torso = fill_nan_columns(arr[:, JOINTS.index("torso"), :])
     rel = (arr - torso[:, None, :]).reshape(arr.shape[0], -1)
-    return _fill_nan(rel) * (REF_SHOULDER_M / shoulder_width(arr))
+    return fill_nan_columns(rel) * (REF_SHOULDER_M / shoulder_width(arr))
 
 
 def shoulder_width(frames: FloatArray) -> float:
@@ -101,18 +102,6 @@ def shoulder_width(frames: FloatArray) -> float:
     if d.size == 0:
         raise ValueError("frames: the shoulders are never both tracked (cannot scale the body)")
     return float(np.median(d))
-
-
-def _fill_nan(x: FloatArray) -> FloatArray:
-    out = np.array(x, dtype=np.float64, copy=True)
-    t = np.arange(out.shape[0])
-    for c in range(out.shape[1]):
-        col = out[:, c]
-        ok = np.isfinite(col)
-        if ok.all():
-            continue
-        col[:] = np.interp(t, t[ok], col[ok]) if ok.any() else 0.0
-    return out
 
 
 def body_frames(trajectory: FloatArray) -> FloatArray:

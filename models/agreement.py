@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from models.align import dtw_path
+from models.gaps import fill_nan_columns
 from models.nao import ARM_ANGLES, SHOULDER_OFFSET_Y, arm_points_batch
 
 FloatArray = NDArray[np.float64]
@@ -71,9 +72,9 @@ def body_points(frames: FloatArray) -> FloatArray:
     width = width[np.isfinite(width) & (width > 0.05)]
     if width.size == 0:
         raise ValueError("frames: the shoulders are never both tracked (cannot scale the body)")
-    torso = _fill(arr[:, _TORSO, :])
+    torso = fill_nan_columns(arr[:, _TORSO, :])
     rel = (arr - torso[:, None, :]).reshape(arr.shape[0], -1)
-    return _fill(rel) / float(np.median(width))
+    return fill_nan_columns(rel) / float(np.median(width))
 
 
 def arm_points(angles: FloatArray, columns: Sequence[str]) -> FloatArray:
@@ -88,7 +89,7 @@ def arm_points(angles: FloatArray, columns: Sequence[str]) -> FloatArray:
     cols = list(columns)
     if arr.ndim != 2 or arr.shape[1] != len(cols):
         raise ValueError(f"angles must have shape (T, {len(cols)}), got {arr.shape}")
-    arr = _fill(arr)
+    arr = fill_nan_columns(arr)
     out = []
     for side in ("L", "R"):
         q = np.zeros((arr.shape[0], len(ARM_ANGLES)))
@@ -97,17 +98,6 @@ def arm_points(angles: FloatArray, columns: Sequence[str]) -> FloatArray:
                 q[:, k] = arr[:, cols.index(side + a)]
         out.append(arm_points_batch(q, side)[:, 1:, :].reshape(arr.shape[0], -1))
     return np.concatenate(out, axis=1) / (2.0 * SHOULDER_OFFSET_Y)
-
-
-def _fill(x: FloatArray) -> FloatArray:
-    out = np.array(x, dtype=np.float64, copy=True)
-    t = np.arange(out.shape[0])
-    for c in range(out.shape[1]):
-        col = out[:, c]
-        ok = np.isfinite(col)
-        if not ok.all():
-            col[:] = np.interp(t, t[ok], col[ok]) if ok.any() else 0.0
-    return out
 
 
 def _prepared(demo: FloatArray, columns: Sequence[str] | None) -> FloatArray:

@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 
 from models.align import dtw_path
 from models.body import INDEX, N_JOINTS
+from models.gaps import fill_nan_columns
 from models.rom import trunk_frame
 
 FloatArray = NDArray[np.float64]
@@ -97,7 +98,7 @@ def arm_directions(frames: FloatArray) -> FloatArray:
     basis = np.stack([right, up, forward], axis=1)  # (T, 3 axes, 3)
     if not np.isfinite(basis).all(axis=(1, 2)).any():
         raise ValueError("frames: the trunk (neck, shoulders, hips or torso) is never seen")
-    basis = _fill(basis.reshape(len(arr), 9)).reshape(len(arr), 3, 3)
+    basis = fill_nan_columns(basis.reshape(len(arr), 9)).reshape(len(arr), 3, 3)
     cols = []
     for a, b in _SEGMENTS:
         seg = arr[:, b] - arr[:, a]
@@ -107,19 +108,8 @@ def arm_directions(frames: FloatArray) -> FloatArray:
         local = np.einsum("tij,tj->ti", basis, unit)
         if not np.isfinite(local).any():
             local = np.tile([0.0, -1.0, 0.0], (len(arr), 1))
-        cols.append(_fill(local))
+        cols.append(fill_nan_columns(local))
     return np.concatenate(cols, axis=1)
-
-
-def _fill(x: FloatArray) -> FloatArray:
-    out = np.array(x, dtype=np.float64, copy=True)
-    t = np.arange(out.shape[0])
-    for c in range(out.shape[1]):
-        col = out[:, c]
-        ok = np.isfinite(col)
-        if not ok.all():
-            col[:] = np.interp(t, t[ok], col[ok]) if ok.any() else 0.0
-    return out
 
 
 def mirror_directions(x: FloatArray) -> FloatArray:
