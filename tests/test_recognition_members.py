@@ -37,6 +37,7 @@ class CentroidMember:
     temperature: float = 1.0
 
     name: ClassVar[str] = "centroid"
+    uses_features: ClassVar[bool] = False
     uses_frames: ClassVar[bool] = True
     temperature_range: ClassVar[tuple[float, float]] = (1e-6, 1e2)
     coarse_temperature: ClassVar[bool] = True

@@ -820,7 +820,10 @@ class MovementClassifier:
         out = []
         for i, w in enumerate(ws):
             try:
-                Xs = state.space.standardise(ex.features(w)[None])
+                if m.uses_features:
+                    Xs = state.space.standardise(ex.features(w)[None])
+                else:
+                    Xs = np.empty((1, 0))
                 frames = [ex.frames(w)] if m.uses_frames else []
                 obs = Observations(Xs[None], frames, 0, self.sub_fraction)
                 out.append(member_proba(m, obs)[0, -1])

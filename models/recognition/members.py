@@ -34,6 +34,8 @@ class DbmmMember(Protocol):
     name : str
         Its name: the key of :meth:`MovementClassifier.member_proba` and the prefix of
         its arrays in :meth:`MovementClassifier.to_arrays`.
+    uses_features : bool
+        Whether it scores the window features (``Observations.features``).
     uses_frames : bool
         Whether it needs per-frame descriptors (of the training windows, kept by the
         training set, and of a window to classify).
@@ -47,6 +49,9 @@ class DbmmMember(Protocol):
 
     @property
     def name(self) -> str: ...
+
+    @property
+    def uses_features(self) -> bool: ...
 
     @property
     def uses_frames(self) -> bool: ...

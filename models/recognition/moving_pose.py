@@ -70,6 +70,7 @@ class MovingPoseMember:
     temperature: float = 1.0
 
     name: ClassVar[str] = "moving_pose"
+    uses_features: ClassVar[bool] = False
     uses_frames: ClassVar[bool] = True
     temperature_range: ClassVar[tuple[float, float]] = (1e-5, 1e3)
     # the scores' scale depends on the descriptor (squared distances of 126 values): a

@@ -77,6 +77,7 @@ class NaiveBayesMember:
     temperature: float = 1.0
 
     name: ClassVar[str] = "nb"
+    uses_features: ClassVar[bool] = True
     uses_frames: ClassVar[bool] = False
     temperature_range: ClassVar[tuple[float, float]] = (1e-4, 10.0)
     coarse_temperature: ClassVar[bool] = False

@@ -71,6 +71,7 @@ class SvmMember:
     temperature: float = 1.0
 
     name: ClassVar[str] = "svm"
+    uses_features: ClassVar[bool] = True
     uses_frames: ClassVar[bool] = False
     temperature_range: ClassVar[tuple[float, float]] = (1e-3, 1e3)
     coarse_temperature: ClassVar[bool] = False

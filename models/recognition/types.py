@@ -140,7 +140,8 @@ class Observations:
     Attributes
     ----------
     features : (n, S, D)
-        Standardised feature rows of each window's steps.
+        Standardised feature rows of each window's steps (D = 0 when only members
+        that do not use features score them).
     frames : sequence of n arrays (T_i, P)
         Raw per-frame descriptors of each window (empty when no member uses frames).
     n_sub : int
