@@ -523,8 +523,77 @@ def subwindow_features_of(
     each sub-window, so a sub-window's speeds and smoothing near its ends see the frames
     just outside it."""
     terms = _frame_terms(p, rate_hz)
-    rows = [_window_stats(p, terms, sl) for sl in subwindow_slices(len(p), n_sub, fraction)]
-    return np.stack(rows)
+    steps = subwindow_slices(len(p), n_sub, fraction)
+    if min(sl.stop - sl.start for sl in steps) < 2:  # too short to batch the displacements
+        return np.stack([_window_stats(p, terms, sl) for sl in steps])
+    return _steps_stats(p, terms, steps)
+
+
+def _steps_stats(p: FloatArray, terms: _FrameTerms, steps: Sequence[slice]) -> FloatArray:
+    """:func:`_window_stats` of several steps (slices of at least 2 frames) at once:
+    the same rows (S, D), from one gather of the resampled frames and batched
+    statistics instead of one pass per step."""
+    n_desc = terms.desc.shape[1]
+    both = np.concatenate(
+        [terms.desc, terms.speed, p[:, list(COV_JOINTS)].reshape(len(p), -1)], axis=1
+    )
+    starts = np.array([sl.start for sl in steps])
+    lengths = np.array([sl.stop - sl.start for sl in steps])
+    # linear resampling of every step to N_SAMPLES rows (as _resample, per step)
+    pos = np.linspace(0.0, 1.0, N_SAMPLES)[None, :] * (lengths[:, None] - 1.0)
+    i0 = np.minimum(np.floor(pos).astype(np.intp), lengths[:, None] - 2)
+    frac = (pos - i0)[..., None]
+    i0 = i0 + starts[:, None]
+    resampled = both[i0] * (1.0 - frac) + both[i0 + 1] * frac  # (S, N, F)
+    n_steps = len(steps)
+    pos_r = resampled[..., :_N_POS]
+    speed_r = np.abs(resampled[..., n_desc : 2 * n_desc])
+    cj = resampled[..., 2 * n_desc :]
+    means, stds, speeds = [], [], []
+    for k in PYRAMID:
+        pos_k = pos_r.reshape(n_steps, k, N_SAMPLES // k, -1)
+        means.append(pos_k.mean(axis=2).reshape(n_steps, -1))
+        stds.append(pos_k.std(axis=2).reshape(n_steps, -1))
+        speeds.append(
+            speed_r.reshape(n_steps, k, N_SAMPLES // k, -1).mean(axis=2).reshape(n_steps, -1)
+        )
+    fourier = (np.abs(np.fft.rfft(pos_r, axis=1))[:, 1 : 1 + N_FOURIER] / N_SAMPLES).reshape(
+        n_steps, -1
+    )
+    centred = cj - cj.mean(axis=1, keepdims=True)
+    cov = np.einsum("snc,snd->scd", centred, centred) / (N_SAMPLES - 1)
+    covariance = cov[:, _TRIU[0], _TRIU[1]]
+    hod = _hod_hists(terms.hod_bins, terms.hod_mag, starts, lengths - 1)
+    return np.concatenate([*means, *stds, *speeds, fourier, covariance, hod], axis=1)
+
+
+def _hod_hists(
+    bins: NDArray[np.intp], mag: FloatArray, starts: NDArray[np.intp], counts: NDArray[np.intp]
+) -> FloatArray:
+    """:func:`_hod_hist` (S, ...) of the displacements ``starts[s]`` to
+    ``starts[s] + counts[s]`` (each at least 1) of ``bins``, ``mag`` (N, 3, J), in one
+    histogram."""
+    n_cells = bins.shape[1] * bins.shape[2]
+    finest = max(HOD_PYRAMID)
+    size = finest * n_cells * HOD_BINS
+    cell = np.arange(n_cells).reshape(1, bins.shape[1], bins.shape[2]) * HOD_BINS
+    idx, weights = [], []
+    for s, (start, n) in enumerate(zip(starts.tolist(), counts.tolist(), strict=True)):
+        seg = np.minimum(np.arange(n) * finest // n, finest - 1)
+        idx.append((s * size + seg[:, None, None] * (n_cells * HOD_BINS) + cell
+                    + bins[start : start + n]).ravel())  # fmt: skip
+        weights.append(mag[start : start + n].ravel())
+    hist = np.bincount(
+        np.concatenate(idx), weights=np.concatenate(weights), minlength=len(starts) * size
+    ).reshape(len(starts), finest, n_cells, HOD_BINS)
+    out = []
+    for k in HOD_PYRAMID:
+        for part in np.split(hist, k, axis=1):
+            h = part.sum(axis=1)
+            out.append(
+                (h / np.maximum(h.sum(axis=2, keepdims=True), 1e-9)).reshape(len(starts), -1)
+            )
+    return np.concatenate(out, axis=1)
 
 
 def subwindow_slices(n: int, n_sub: int, fraction: float) -> list[slice]:

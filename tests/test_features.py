@@ -328,3 +328,46 @@ def test_subwindow_features_share_the_whole_window_frames(wave: np.ndarray) -> N
         assert np.allclose(row[blocks["covariance"]], alone[blocks["covariance"]])
         # the rest differs only a little (the ends of the sub-window)
         assert np.abs(row - alone).mean() < 0.05 * np.abs(alone).mean()
+
+
+@pytest.mark.parametrize(("n_sub", "fraction"), [(2, 0.6), (3, 0.8), (1, 0.25)])
+def test_batched_steps_equal_one_pass_per_step(
+    wave: np.ndarray, n_sub: int, fraction: float
+) -> None:
+    """The steps' features computed at once (one gather, batched statistics, one
+    histogram) are those of one pass per step (:func:`models.features._window_stats`)."""
+    from models.features import (
+        _frame_terms,
+        _window_stats,
+        normalise_window,
+        subwindow_features_of,
+        subwindow_slices,
+    )
+
+    p = normalise_window(wave)
+    terms = _frame_terms(p, 30.0)
+    per_step = np.stack(
+        [_window_stats(p, terms, sl) for sl in subwindow_slices(len(p), n_sub, fraction)]
+    )
+    batched = subwindow_features_of(p, n_sub, fraction)
+    assert batched.shape == per_step.shape
+    np.testing.assert_allclose(batched, per_step, rtol=1e-10, atol=1e-12)
+
+
+def test_steps_of_two_frames_and_a_window_of_one_frame(wave: np.ndarray) -> None:
+    """The shortest steps (2 frames, one displacement) are batched like the others; a
+    window of one frame (no displacement) takes one pass per step."""
+    from models.features import (
+        _frame_terms,
+        _window_stats,
+        normalise_window,
+        subwindow_features_of,
+        subwindow_slices,
+    )
+
+    p = normalise_window(wave[:3])
+    terms = _frame_terms(p, 30.0)
+    per_step = np.stack([_window_stats(p, terms, sl) for sl in subwindow_slices(3, 2, 0.1)])
+    np.testing.assert_allclose(subwindow_features_of(p, 2, 0.1), per_step, rtol=1e-10, atol=1e-12)
+    one = subwindow_features_of(normalise_window(wave[:1]), 1, 1.0)
+    assert one.shape == (2, feature_size()) and np.isfinite(one).all()

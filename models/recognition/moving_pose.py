@@ -16,9 +16,10 @@ only the classes that changed.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import ClassVar, Final
+from typing import Any, ClassVar, Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -167,25 +168,33 @@ class MovingPoseMember:
         the nearest training frame of the class (``-inf`` for a class without frames)."""
         k = self.n_classes
         steps = subwindow_slices(len(D), n_sub, fraction)
-        counts = np.bincount(self.train_class, minlength=k)
-        present = np.flatnonzero(counts)
+        present, starts, train_t, sq = self._layout
         out = np.full((len(steps), k), -np.inf)
         if present.size == 0 or len(D) == 0:
             return out
         if self.codebook > 0:  # single precision: half the time of the product
             D32 = D.astype(np.float32)
-            d2 = (
-                (D32**2).sum(axis=1)[:, None]
-                + self.sq.astype(np.float32)[None, :]
-                - 2.0 * (D32 @ self.train.astype(np.float32).T)
-            )
+            d2 = (D32**2).sum(axis=1)[:, None] + sq[None, :] - 2.0 * (D32 @ train_t)
         else:
-            d2 = (D**2).sum(axis=1)[:, None] + self.sq[None, :] - 2.0 * D @ self.train.T
-        starts = (np.cumsum(counts) - counts)[present]
+            d2 = (D**2).sum(axis=1)[:, None] + sq[None, :] - 2.0 * D @ train_t
         nearest = np.maximum(np.minimum.reduceat(d2, starts, axis=1), 0.0)  # (T, present)
         for i, sl in enumerate(steps):
             out[i, present] = -nearest[sl].mean(axis=0)
         return out
+
+    @functools.cached_property
+    def _layout(
+        self,
+    ) -> tuple[IntArray, IntArray, NDArray[Any], NDArray[Any]]:
+        """What :meth:`frame_scores` needs of the training frames, computed once: the
+        classes that have frames, the first row of each, the transposed frames and their
+        squared norms (single precision with a codebook)."""
+        counts = np.bincount(self.train_class, minlength=self.n_classes)
+        present = np.flatnonzero(counts).astype(np.int64)
+        starts = np.asarray((np.cumsum(counts) - counts)[present], dtype=np.int64)
+        dtype = np.float32 if self.codebook > 0 else np.float64
+        train_t = np.ascontiguousarray(self.train.T, dtype=dtype)
+        return present, starts, train_t, self.sq.astype(dtype)
 
     def scores(self, obs: Observations) -> FloatArray:
         return np.stack(
