@@ -172,12 +172,13 @@ class MovingPoseMember:
         out = np.full((len(steps), k), -np.inf)
         if present.size == 0 or len(D) == 0:
             return out
-        if self.codebook > 0:  # single precision: half the time of the product
-            D32 = D.astype(np.float32)
-            d2 = (D32**2).sum(axis=1)[:, None] + sq[None, :] - 2.0 * (D32 @ train_t)
-        else:
-            d2 = (D**2).sum(axis=1)[:, None] + sq[None, :] - 2.0 * D @ train_t
-        nearest = np.maximum(np.minimum.reduceat(d2, starts, axis=1), 0.0)  # (T, present)
+        # |d - t|² = |d|² + (|t|² - 2 d·t): the nearest t of each class from the part
+        # that depends on t (``train_t`` holds -2 t), then |d|² added per frame
+        Dc = D.astype(train_t.dtype)  # single precision with a codebook: half the time
+        part = Dc @ train_t
+        part += sq[None, :]
+        nearest = np.minimum.reduceat(part, starts, axis=1) + (Dc**2).sum(axis=1)[:, None]
+        nearest = np.maximum(nearest, 0.0)  # (T, present)
         for i, sl in enumerate(steps):
             out[i, present] = -nearest[sl].mean(axis=0)
         return out
@@ -187,13 +188,13 @@ class MovingPoseMember:
         self,
     ) -> tuple[IntArray, IntArray, NDArray[Any], NDArray[Any]]:
         """What :meth:`frame_scores` needs of the training frames, computed once: the
-        classes that have frames, the first row of each, the transposed frames and their
+        classes that have frames, the first row of each, the transposed frames times −2 and their
         squared norms (single precision with a codebook)."""
         counts = np.bincount(self.train_class, minlength=self.n_classes)
         present = np.flatnonzero(counts).astype(np.int64)
         starts = np.asarray((np.cumsum(counts) - counts)[present], dtype=np.int64)
         dtype = np.float32 if self.codebook > 0 else np.float64
-        train_t = np.ascontiguousarray(self.train.T, dtype=dtype)
+        train_t = np.ascontiguousarray(-2.0 * self.train.T, dtype=dtype)
         return present, starts, train_t, self.sq.astype(dtype)
 
     def scores(self, obs: Observations) -> FloatArray:
