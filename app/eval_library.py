@@ -24,8 +24,12 @@ replacement). The confidence of an answer is meant as the probability that the a
 right (``known``: the name; ``ask``: the name asked about; ``unknown``: the movement is
 none of the library's); :func:`expected_calibration_error` measures it.
 
-The participants of :data:`KG_TUNING_PARTICIPANTS` are the ones the library's decision
-rule was calibrated on; reports give them and the others (the held-out part) apart.
+The participants of :data:`KG_TUNING_PARTICIPANTS` are the ones the synthetic people
+were calibrated on; the others are the held-out half. The shipped decision rule is
+fitted on every participant (:func:`fit_decision_rule`), so its own answers on them are
+optimistic; :func:`cross_fitted_report` answers each half with a rule fitted on the
+other half only, the measure of how the rule does on people it has never seen. Reports
+give the two halves apart.
 """
 
 from __future__ import annotations
@@ -34,12 +38,15 @@ import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Final, Literal
+from typing import TYPE_CHECKING, Final, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from models.datasets import list_kinder_gator, read_kinder_gator
+
+if TYPE_CHECKING:
+    from models.recognition.decision import DecisionRule
 
 #: Kinder-Gator motion → the library movement it is.
 KG_LIBRARY: Final[dict[str, str]] = {
@@ -68,8 +75,9 @@ KG_RELATED: Final[dict[str, str]] = {
     "Make-the-letter-P": "one arm curved over the head",
     "Signal-someone-to-come-here": "a beckoning hand (goodbye waves)",
 }
-#: Participants the library's decision rule was calibrated on (four children, four
-#: adults of the shared recordings); the others are held out.
+#: Participants the synthetic people (the generator's movements, the background) were
+#: calibrated on (four children, four adults of the shared recordings); the others are
+#: the held-out half.
 KG_TUNING_PARTICIPANTS: Final[frozenset[str]] = frozenset(
     {"103", "169", "342", "595", "565", "604", "876", "934"}
 )
@@ -166,13 +174,13 @@ def _bootstrap(
         v, m = metric(sample)
         if m:
             draws.append(v)
-    lo, hi = (np.quantile(draws, [0.025, 0.975]) if draws else (value, value))
+    lo, hi = np.quantile(draws, [0.025, 0.975]) if draws else (value, value)
     return Rate(value, float(lo), float(hi), n)
 
 
-def _share(pred: Callable[[Trial], bool], among: Callable[[Trial], bool]) -> Callable[
-    [Sequence[Trial]], tuple[float, int]
-]:
+def _share(
+    pred: Callable[[Trial], bool], among: Callable[[Trial], bool]
+) -> Callable[[Sequence[Trial]], tuple[float, int]]:
     def metric(ts: Sequence[Trial]) -> tuple[float, int]:
         pool = [t for t in ts if among(t)]
         return (sum(pred(t) for t in pool) / len(pool) if pool else 0.0), len(pool)
@@ -203,9 +211,7 @@ DIFFERENT_OUTCOMES: Final[dict[str, Callable[[Trial], bool]]] = {
 }
 
 
-def expected_calibration_error(
-    confidence: ArrayLike, right: ArrayLike, n_bins: int = 10
-) -> float:
+def expected_calibration_error(confidence: ArrayLike, right: ArrayLike, n_bins: int = 10) -> float:
     """Expected calibration error: the mean over equal-width confidence bins of
     |accuracy − mean confidence|, weighted by the share of answers in each bin."""
     c = np.asarray(confidence, dtype=np.float64)
@@ -300,6 +306,12 @@ def evaluate_library(
                 if progress is not None:
                     progress(i + 1, len(entries))
             report.classify_ms = 1000.0 * spent / max(len(entries), 1)
+    _summarise_parts(report)
+    return report
+
+
+def _summarise_parts(report: LibraryReport) -> None:
+    """The report's summaries per part (tuning, held-out) and group."""
     for part, tuning in (("tuning", True), ("held-out", False)):
         for group in ("child", "adult"):
             ts = [
@@ -309,47 +321,51 @@ def evaluate_library(
             ]
             if ts:
                 report.summaries[f"{part}/{group}"] = summarise(ts, group)
-    return report
 
 
-#: The decision rule's targets when it is fitted: at most this share of the tuning
+#: The decision rule's targets when it is fitted: at most this share of the
 #: participants' different movements accepted, and of wrong names asserted (each under
 #: the issue's 5 % and 2 %, so that they hold on new people too).
 FIT_MAX_ACCEPT_OTHER: Final[float] = 0.03
 FIT_MAX_WRONG_NAME: Final[float] = 0.01
 
 
-def fit_decision_rule(
+@dataclass(frozen=True)
+class Described:
+    """One trial as the library's decision rule sees it: the best movement and the
+    decision features (:meth:`app.library.MovementLibrary.describe`)."""
+
+    participant: str
+    group: str
+    motion: str
+    truth: str | None
+    kind: Kind
+    best: str | None
+    features: NDArray[np.float64]
+
+
+def describe_trials(
     data: str | Path,
-    out: str | Path,
     config: str | Path | None = None,
     overrides: Sequence[str] = (),
     *,
-    participants: Sequence[str] = tuple(sorted(KG_TUNING_PARTICIPANTS)),
+    participants: Sequence[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
-) -> dict[str, object]:
-    """Fit the library's decision rule on the Kinder-Gator trials of ``participants``
-    (the tuning ones by default; related motions left out) and write it to ``out`` as
-    the library reads it (:func:`app.library.load_decision_rule`): the rule, the base
-    classifier key it belongs to, and what it was fitted on. Returns that content."""
-    import datetime
-    import json
-
+) -> tuple[list[Described], str]:
+    """Every Kinder-Gator trial under ``data`` (only ``participants`` if given) described
+    by the default library built as the daemon builds it, and the library's base
+    classifier key."""
     from app.config import load_config
     from app.library import MovementLibrary
     from app.store import Store
-    from models.recognition.answer import DECISION_FEATURES
-    from models.recognition.decision import DecisionRule
 
-    wanted = {str(p) for p in participants}
-    entries = [
-        e
-        for e in list_kinder_gator(data)
-        if e.participant in wanted and kind_of(e.motion) != "related"
-    ]
+    entries = list_kinder_gator(data)
+    if participants is not None:
+        wanted = {str(p) for p in participants}
+        entries = [e for e in entries if e.participant in wanted]
     if not entries:
-        raise ValueError(f"participants {sorted(wanted)}: no trials in {data}")
-    feats, right, mine, groups = [], [], [], []
+        raise ValueError(f"no Kinder-Gator trials in {data} (participants {participants})")
+    out: list[Described] = []
     with tempfile.TemporaryDirectory(prefix="naomi-fit-") as tmp:
         cfg = load_config(config, [*overrides, f"store.path={Path(tmp) / 'naomi.db'}"])
         with Store(cfg.resolve(cfg.store.path)) as store:
@@ -359,29 +375,115 @@ def fit_decision_rule(
             for i, e in enumerate(entries):
                 rec = read_kinder_gator(e.path)
                 best, f = lib.describe(rec.frames, rec.times)
-                truth = KG_LIBRARY.get(e.motion)
-                feats.append(f)
-                right.append(truth is not None and best == truth)
-                mine.append(truth is not None)
-                groups.append(e.participant)
+                out.append(
+                    Described(
+                        participant=e.participant,
+                        group=e.group,
+                        motion=e.motion,
+                        truth=KG_LIBRARY.get(e.motion),
+                        kind=kind_of(e.motion),
+                        best=best,
+                        features=np.asarray(f, dtype=np.float64),
+                    )
+                )
                 if progress is not None:
                     progress(i + 1, len(entries))
-    rule = DecisionRule.fit(
-        np.stack(feats),
-        right,
-        mine,
+    return out, key
+
+
+def fit_rule(described: Sequence[Described]) -> DecisionRule:
+    """The decision rule fitted on ``described`` trials (related motions left out;
+    thresholds chosen on folds by participant for :data:`FIT_MAX_ACCEPT_OTHER` and
+    :data:`FIT_MAX_WRONG_NAME`)."""
+    from models.recognition.answer import DECISION_FEATURES
+    from models.recognition.decision import DecisionRule
+
+    scored = [d for d in described if d.kind != "related"]
+    if not any(d.truth is not None for d in scored):
+        raise ValueError("no library movement's performance among the trials to fit on")
+    return DecisionRule.fit(
+        np.stack([d.features for d in scored]),
+        [d.truth is not None and d.best == d.truth for d in scored],
+        [d.truth is not None for d in scored],
         DECISION_FEATURES,
-        groups=groups,
+        groups=[d.participant for d in scored],
         max_accept_other=FIT_MAX_ACCEPT_OTHER,
         max_wrong_name=FIT_MAX_WRONG_NAME,
     )
+
+
+def answer(rule: DecisionRule, d: Described) -> Trial:
+    """The library's answer to a described trial under ``rule`` (as
+    :meth:`app.library.MovementLibrary.classify` answers a built-in movement)."""
+    decision, confidence = rule.decide(d.features[None])[0]
+    return Trial(
+        participant=d.participant,
+        group=d.group,
+        motion=d.motion,
+        truth=d.truth,
+        kind=d.kind,
+        decision=decision,
+        movement=d.best if decision == "known" else None,
+        best=d.best,
+        confidence=confidence,
+    )
+
+
+def cross_fitted_report(described: Sequence[Described]) -> LibraryReport:
+    """Each half of the participants (tuning, held-out: :data:`KG_TUNING_PARTICIPANTS`)
+    answered with a decision rule fitted on the other half only: how the rule does on
+    people it was not fitted on (the shipped rule is fitted on both halves)."""
+    report = LibraryReport()
+    for tuning in (True, False):
+        fold = [d for d in described if (d.participant in KG_TUNING_PARTICIPANTS) == tuning]
+        rest = [d for d in described if (d.participant in KG_TUNING_PARTICIPANTS) != tuning]
+        if not fold or not rest:
+            raise ValueError("cross-fitting needs trials of both halves of the participants")
+        rule = fit_rule(rest)
+        report.trials.extend(answer(rule, d) for d in fold)
+    _summarise_parts(report)
+    return report
+
+
+def fit_decision_rule(
+    data: str | Path,
+    out: str | Path,
+    config: str | Path | None = None,
+    overrides: Sequence[str] = (),
+    *,
+    participants: Sequence[str] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    described: tuple[Sequence[Described], str] | None = None,
+) -> dict[str, object]:
+    """Fit the library's decision rule on the Kinder-Gator trials of ``participants``
+    (every participant by default; related motions left out) and write it to ``out`` as
+    the library reads it (:func:`app.library.load_decision_rule`): the rule, the base
+    classifier key it belongs to, and what it was fitted on. Returns that content.
+    ``described``: what :func:`describe_trials` returned for this library (the trials
+    and the key), else the trials are described here."""
+    import datetime
+    import json
+
+    trials: Sequence[Described]
+    if described is None:
+        trials, key = describe_trials(
+            data, config, overrides, participants=participants, progress=progress
+        )
+    else:
+        trials, key = described
+        if participants is not None:
+            wanted = {str(p) for p in participants}
+            trials = [d for d in trials if d.participant in wanted]
+    described_trials = list(trials)
+    rule = fit_rule(described_trials)
+    scored = [d for d in described_trials if d.kind != "related"]
     content: dict[str, object] = {
         "base_key": key,
         "fitted_on": {
             "dataset": "Kinder-Gator (shared copy)",
-            "participants": sorted(wanted),
-            "trials": len(entries),
-            "library_trials": int(sum(mine)),
+            "participants": sorted({d.participant for d in scored}),
+            "trials": len(scored),
+            "library_trials": sum(d.truth is not None for d in scored),
             "max_accept_other": FIT_MAX_ACCEPT_OTHER,
             "max_wrong_name": FIT_MAX_WRONG_NAME,
             "date": datetime.date.today().isoformat(),
@@ -394,11 +496,24 @@ def fit_decision_rule(
     return content
 
 
-def format_library_report(report: LibraryReport) -> str:
-    """The report as text: per part (tuning, held-out) and group."""
+def format_library_report(report: LibraryReport, cross_fitted: bool = False) -> str:
+    """The report as text: per part (tuning, held-out) and group. ``cross_fitted``: the
+    report of :func:`cross_fitted_report` (each half answered by a rule fitted on the
+    other), else the shipped library's own answers."""
+    if cross_fitted:
+        head = (
+            "The shipped library's classifier on Kinder-Gator trials (one trial, one "
+            "window), each half of the participants answered by the decision rule fitted "
+            "on the other half: the rule on people it was not fitted on."
+        )
+    else:
+        head = (
+            "The shipped library (as the daemon builds and asks it, its decision rule "
+            "fitted on these participants: optimistic) on Kinder-Gator trials: one trial, "
+            "one window."
+        )
     lines = [
-        "The shipped library (as the daemon builds it) on Kinder-Gator trials: one trial, "
-        "one window.",
+        head,
         f"setup {report.setup_s:.1f} s, classify {report.classify_ms:.1f} ms per trial",
     ]
     for key, s in report.summaries.items():

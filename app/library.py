@@ -256,6 +256,7 @@ class MovementLibrary:
                 # every recognition setting shapes the classifier
                 "recognition": self.cfg.recognition.model_dump(),
                 "n": [TRAIN_PER_MOVEMENT, TRAIN_PER_BACKGROUND],
+                "background": list(background_kinds()),
                 "lead_in": TRAIN_LEAD_IN,
                 "duration": TRAIN_DURATION_S,
                 "builtin": builtin,
@@ -665,6 +666,19 @@ def build_builtin(store: Store, seed: int = 0) -> list[str]:
     return names
 
 
+#: Generator movements left out of the base classifier's background: on the tuning
+#: participants of Kinder-Gator they drew more of the library movements' performances
+#: (adults' small waves) than of the other movements (docs/results-recognition.md).
+BACKGROUND_LEFT_OUT: tuple[str, ...] = ("random", "shrug", "arm_circles")
+
+
+def background_kinds() -> tuple[str, ...]:
+    """The movements of the base classifier's background classes ``~kind``."""
+    from models.human.vocabulary import NOT_LIBRARY_MOVEMENTS
+
+    return tuple(m for m in NOT_LIBRARY_MOVEMENTS if m not in BACKGROUND_LEFT_OUT)
+
+
 def training_windows(
     movements: Sequence[str], seed: int = 0
 ) -> tuple[list[FloatArray], list[str]]:
@@ -673,7 +687,6 @@ def training_windows(
     movement (labelled ``"~kind"``), with lead-ins and the noise of a Kinect v1."""
     from models.human import synthetic_dataset
     from models.human.sensor import KINECT_V1
-    from models.human.vocabulary import NOT_LIBRARY_MOVEMENTS
     from models.recognition.answer import BACKGROUND_PREFIX
 
     common: dict[str, Any] = {
@@ -684,7 +697,7 @@ def training_windows(
     }
     windows, labels = synthetic_dataset(movements, TRAIN_PER_MOVEMENT, rng=seed, **common)
     bg_w, bg_l = synthetic_dataset(
-        NOT_LIBRARY_MOVEMENTS,
+        background_kinds(),
         TRAIN_PER_BACKGROUND,
         rng=seed + 1,
         label=BACKGROUND_PREFIX + "{}",

@@ -93,8 +93,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--fit-decision",
         metavar="FILE",
         default=None,
-        help="--library: fit the library's decision rule (known / ask / unknown) on the "
-        "tuning participants and write it to FILE (app/data/decision-rule.json is the one "
+        help="--library: fit the library's decision rule (known / ask / unknown) on every "
+        "participant and write it to FILE (app/data/decision-rule.json is the one "
         "shipped), then report with it",
     )
     p.add_argument("--seed", type=int, default=0, help="random_state (default 0)")
@@ -128,30 +128,38 @@ def _library(args: argparse.Namespace, data: Path) -> int:
 
     config = getattr(args, "config", None)
     try:
+        described, key = eval_library.describe_trials(data, config, progress=progress)
         if args.fit_decision:
             content = eval_library.fit_decision_rule(
-                data, args.fit_decision, config, progress=progress
+                data, args.fit_decision, config, described=(described, key)
             )
             rule = content["rule"]
             assert isinstance(rule, dict)
             print(
-                f"decision rule written to {args.fit_decision} (ask from P(right) "
-                f"{rule['ask_at']:.2f}, name from {rule['known_at']:.2f})",
+                f"decision rule written to {args.fit_decision} (fitted on every participant; "
+                f"ask from P(right) {rule['ask_at']:.2f}, name from {rule['known_at']:.2f})",
                 file=sys.stderr,
             )
-        overrides = [f"library.decision_rule={Path(args.fit_decision).resolve()}"] if (
-            args.fit_decision
-        ) else []
-        report = eval_library.evaluate_library(data, config, overrides, progress=progress)
+        crossed = eval_library.cross_fitted_report(described)
+        overrides = (
+            [f"library.decision_rule={Path(args.fit_decision).resolve()}"]
+            if (args.fit_decision)
+            else []
+        )
+        shipped = eval_library.evaluate_library(data, config, overrides, progress=progress)
     except ValueError as err:
         print(f"naomi eval: {err}", file=sys.stderr)
         return 2
-    print(eval_library.format_library_report(report))
+    crossed.setup_s, crossed.classify_ms = shipped.setup_s, shipped.classify_ms
+    print(eval_library.format_library_report(crossed, cross_fitted=True))
+    print()
+    print(eval_library.format_library_report(shipped))
     if args.plot:
-        eval_library.plot_reliability(report.trials, args.plot)
-        print(f"reliability diagram written to {args.plot}", file=sys.stderr)
+        eval_library.plot_reliability(crossed.trials, args.plot)
+        print(f"reliability diagram (cross-fitted answers) written to {args.plot}", file=sys.stderr)
     if args.json:
-        Path(args.json).write_text(json.dumps(_jsonable(report), indent=1))
+        payload = {"cross_fitted": _jsonable(crossed), "shipped": _jsonable(shipped)}
+        Path(args.json).write_text(json.dumps(payload, indent=1))
     return 0
 
 

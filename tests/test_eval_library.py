@@ -1,0 +1,105 @@
+"""The shipped library's evaluation on real people (app.eval_library): outcomes, rates
+and the cross-fitted decision rule, on described trials made up for the test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app import eval_library as el
+from models.recognition.answer import DECISION_FEATURES
+
+
+def _described(participant: str, truth: str | None, best: str, sure: float) -> el.Described:
+    """A trial whose decision features say how sure the classifier is (``sure`` high:
+    a confident best class, little background)."""
+    f = np.zeros(len(DECISION_FEATURES))
+    f[0], f[1] = sure, -sure  # p_best, p_background
+    return el.Described(
+        participant=participant,
+        group="child" if int(participant) % 2 else "adult",
+        motion="Wave-your-hand" if truth else "Punch",
+        truth=truth,
+        kind="library" if truth else "different",
+        best=best,
+        features=f,
+    )
+
+
+def _trials(rng: np.random.Generator) -> list[el.Described]:
+    out = []
+    people = [*sorted(el.KG_TUNING_PARTICIPANTS), "106", "337", "577", "734"]
+    for p in people:
+        for _ in range(6):
+            out.append(_described(p, "goodbye", "goodbye", float(rng.normal(3.0, 1.0))))
+        for _ in range(12):
+            out.append(_described(p, None, "goodbye", float(rng.normal(-3.0, 1.0))))
+    return out
+
+
+def test_each_half_is_answered_by_a_rule_fitted_on_the_other(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    trials = _trials(np.random.default_rng(0))
+    fitted_on: list[set[str]] = []
+    real_fit = el.fit_rule
+
+    def spy(described: list[el.Described]) -> object:
+        fitted_on.append({d.participant for d in described})
+        return real_fit(described)
+
+    monkeypatch.setattr(el, "fit_rule", spy)
+    report = el.cross_fitted_report(trials)
+    assert len(fitted_on) == 2
+    tuning = set(el.KG_TUNING_PARTICIPANTS)
+    assert fitted_on[0].isdisjoint(tuning) and fitted_on[1] <= tuning
+    assert len(report.trials) == len(trials)
+    assert set(report.summaries) == {
+        "tuning/child", "tuning/adult", "held-out/child", "held-out/adult",
+    }  # fmt: skip
+    # well-separated trials: the performances are named, the other movements are not
+    lib = [t for t in report.trials if t.truth]
+    other = [t for t in report.trials if not t.truth]
+    assert sum(t.decision != "unknown" for t in lib) / len(lib) > 0.9
+    assert sum(t.decision != "unknown" for t in other) / len(other) < 0.05
+
+
+def test_answer_is_the_rule_decision_with_the_best_movement() -> None:
+    trials = _trials(np.random.default_rng(1))
+    rule = el.fit_rule(trials)
+    for d in trials[:30]:
+        t = el.answer(rule, d)
+        decision, confidence = rule.decide(d.features[None])[0]
+        assert (t.decision, t.confidence, t.best) == (decision, confidence, d.best)
+        assert t.movement == (d.best if decision == "known" else None)
+
+
+def test_a_half_without_participants_is_a_clear_error() -> None:
+    trials = [
+        d for d in _trials(np.random.default_rng(2)) if d.participant in el.KG_TUNING_PARTICIPANTS
+    ]
+    with pytest.raises(ValueError, match="both halves"):
+        el.cross_fitted_report(trials)
+
+
+def test_rates_count_each_outcome() -> None:
+    def trial(p: str, truth: str | None, decision: str, best: str) -> el.Trial:
+        return el.Trial(
+            participant=p, group="child", motion="m", truth=truth,
+            kind="library" if truth else "different", decision=decision,  # type: ignore[arg-type]
+            movement=best if decision == "known" else None, best=best, confidence=0.5,
+        )  # fmt: skip
+
+    ts = [
+        trial("1", "goodbye", "known", "goodbye"),
+        trial("1", "goodbye", "ask", "goodbye"),
+        trial("2", "goodbye", "known", "airplane"),
+        trial("2", "goodbye", "unknown", "goodbye"),
+        trial("1", None, "unknown", "goodbye"),
+        trial("2", None, "ask", "goodbye"),
+    ]
+    s = el.summarise(ts, "child")
+    assert s.library["recognised"].value == pytest.approx(0.25)
+    assert s.library["confirmed"].value == pytest.approx(0.25)
+    assert s.library["wrong_name"].value == pytest.approx(0.25)
+    assert s.different["accepted"].value == pytest.approx(0.5)
