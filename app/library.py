@@ -69,7 +69,7 @@ TRAIN_DURATION_S: tuple[float, float] = (3.5, 9.0)
 #: Seconds the robot gets to reach a reproduction's first pose.
 LEAD_IN_S = 0.8
 #: Bumped when the way the library or its classifier is built changes (invalidates caches).
-LIBRARY_VERSION = 6
+LIBRARY_VERSION = 7
 #: The decision rule calibrated on real people for the classifier this code builds.
 DECISION_RULE_FILE = Path(__file__).with_name("data") / "decision-rule.json"
 #: The user a confirmed answer adapts the classifier to when no child is chosen (for

@@ -174,6 +174,13 @@ def _unit(v: FloatArray) -> FloatArray:
     return v / n if n > 1e-9 else np.zeros_like(v)
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """The cross product of two 3-vectors (``np.cross`` without its per-call overhead)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def _axes(up: FloatArray, lateral: FloatArray) -> FloatArray:
     """Rows (left, up, forward) from an up vector and a right→left shoulder vector."""
     u = _unit(up)
@@ -181,8 +188,8 @@ def _axes(up: FloatArray, lateral: FloatArray) -> FloatArray:
         u = np.array([0.0, 1.0, 0.0])
     left = _unit(lateral - u * float(lateral @ u))
     if not left.any():
-        left = _unit(np.cross(u, np.array([0.0, 0.0, 1.0])))
-    return np.stack([left, u, np.cross(left, u)])
+        left = _unit(_cross(u, np.array([0.0, 0.0, 1.0])))
+    return np.stack([left, u, _cross(left, u)])
 
 
 def body_frame(window: FloatArray, facing: bool = True) -> tuple[FloatArray, FloatArray, float]:
@@ -234,11 +241,14 @@ def body_frame(window: FloatArray, facing: bool = True) -> tuple[FloatArray, Flo
     o0 = wc[:, _T].mean(axis=0)
     low0 = mid_hips.mean(axis=0) if hips_ok.any() else o0
     r0 = _axes(wc[:, _N].mean(axis=0) - low0, (wc[:, _LS] - wc[:, _RS]).mean(axis=0))
-    # pass 2: medians in the pass-1 frame
-    o1 = np.median((wc[:, _T] - o0) @ r0.T, axis=0)
+    # pass 2: medians in the pass-1 frame (torso, neck and shoulder line in one call)
+    core_pts = np.concatenate(
+        [wc[:, _T] - o0, wc[:, _N] - o0, wc[:, _LS] - wc[:, _RS]], axis=1
+    ).reshape(-1, 3, 3)
+    med = np.median(core_pts @ r0.T, axis=0)
+    o1, lat1 = med[0], med[2]
     low1 = np.median((mid_hips - o0) @ r0.T, axis=0) if hips_ok.any() else o1
-    up1 = np.median((wc[:, _N] - o0) @ r0.T, axis=0) - low1
-    lat1 = np.median((wc[:, _LS] - wc[:, _RS]) @ r0.T, axis=0)
+    up1 = med[1] - low1
     r1 = _axes(up1, lat1)
     return o0 + o1 @ r0, r1 @ r0, scale
 
@@ -412,10 +422,15 @@ def _hod_terms(p: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
     in the three planes (x, y), (y, z), (x, z) (one zero displacement if T = 1)."""
     n_j = p.shape[1]
     d = np.diff(p, axis=0) if len(p) > 1 else np.zeros((1, n_j, 3))
-    a = d[..., [0, 1, 0]].transpose(0, 2, 1)
-    b = d[..., [1, 2, 2]].transpose(0, 2, 1)
+    dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
+    a = np.stack([dx, dy, dx], axis=1)  # (T − 1, 3, J): the planes' first axes
+    b = np.stack([dy, dz, dz], axis=1)
     mag = np.hypot(a, b)
-    bins = ((np.arctan2(b, a) + np.pi) * (HOD_BINS / (2 * np.pi))).astype(np.intp) % HOD_BINS
+    angle = np.arctan2(b, a)
+    angle += np.pi
+    angle *= HOD_BINS / (2 * np.pi)
+    bins = angle.astype(np.intp)
+    bins %= HOD_BINS
     return bins, mag
 
 

@@ -70,6 +70,19 @@ def one_thread() -> Iterator[None]:
         yield
 
 
+@pytest.fixture(autouse=True)
+def every_frame_scored(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The former code scored every frame of a window against the Moving Pose member's
+    training frames; the recogniser now scores them at
+    :data:`models.recognition.extract.SCORE_RATE_HZ` (every other frame at 30 Hz). The
+    comparison is made with every frame scored, so that it still pins all the rest."""
+    import math
+
+    from models.recognition import extract
+
+    monkeypatch.setattr(extract, "SCORE_RATE_HZ", math.inf)
+
+
 @pytest.fixture(scope="module")
 def small() -> dict[str, Case]:
     return {c.name: c for c in small_cases()}

@@ -227,3 +227,15 @@ def test_frame_distance_novelty_test_is_calibrated_when_on(
     assert 0.0 < t["frame_distance"] < np.inf
     # the other methods do not run the member: no frame-distance test for them
     assert np.isinf(clf.with_method("svm")._fitted().novelty.spread[0, 3])
+
+
+def test_windows_are_scored_at_about_15_frames_per_second() -> None:
+    """A 30 Hz window's Moving Pose descriptors are scored every other frame, a 15 Hz
+    one (MSR Action3D) every frame."""
+    from models.recognition.extract import Extractor
+
+    frames = np.arange(20.0).reshape(10, 2)
+    assert Extractor(rate_hz=30.0).score_stride == 2
+    np.testing.assert_array_equal(Extractor(rate_hz=30.0).scored(frames), frames[::2])
+    assert Extractor(rate_hz=15.0).score_stride == 1
+    np.testing.assert_array_equal(Extractor(rate_hz=15.0).scored(frames), frames)

@@ -647,7 +647,8 @@ class MovementClassifier:
                 train, np.searchsorted(present, y[train]).astype(np.int64), len(present)
             )
             Xs = data.space.standardise(t.X[test])
-            frames = [t.frames_of_row(int(r)) for r in test] if self._uses_frames else []
+            scored = self._extractor.scored
+            frames = [scored(t.frames_of_row(int(r))) for r in test] if self._uses_frames else []
             obs = Observations(Xs[:, None, :], frames, 0, 1.0)
             scores = [m.scores(obs)[:, -1, :] for m in members]
             return scores, _nb(members).log_density(Xs)
@@ -722,7 +723,7 @@ class MovementClassifier:
             # normalised once for the window features and the per-frame descriptors
             p = ex.normalise(window)
             Xs = state.space.standardise(ex.step_features(p, self.n_sub, self.sub_fraction))
-            frames = [ex.frames_of(p)] if self._uses_frames else []
+            frames = [ex.scored(ex.frames_of(p))] if self._uses_frames else []
             obs = Observations(Xs[None], frames, self.n_sub, self.sub_fraction)
             scores = [m.scores(obs)[0] for m in state.members]
             frame_dist = float("nan")
@@ -824,7 +825,7 @@ class MovementClassifier:
                     Xs = state.space.standardise(ex.features(w)[None])
                 else:
                     Xs = np.empty((1, 0))
-                frames = [ex.frames(w)] if m.uses_frames else []
+                frames = [ex.scored(ex.frames(w))] if m.uses_frames else []
                 obs = Observations(Xs[None], frames, 0, self.sub_fraction)
                 out.append(member_proba(m, obs)[0, -1])
             except ValueError as err:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Final
 
 from models.body import FloatArray
 from models.features import (
@@ -16,6 +17,9 @@ from models.features import (
     subwindow_features_of,
     window_features,
 )
+
+#: Rate (per second) at which a window's Moving Pose descriptors are scored.
+SCORE_RATE_HZ: Final[float] = 15.0
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,19 @@ class Extractor:
     def frames_of(self, normalised: FloatArray) -> FloatArray:
         """Moving Pose descriptors (T, P) of a normalised window."""
         return moving_pose_of(normalised, self.rate_hz)
+
+    @property
+    def score_stride(self) -> int:
+        """Every how many frames a window's Moving Pose descriptors are scored against
+        the training frames: about :data:`SCORE_RATE_HZ` of them per second (the
+        descriptors are smooth over a few frames, so scoring every one at 30 Hz costs
+        twice the time for the same nearest distances)."""
+        return max(1, round(self.rate_hz / SCORE_RATE_HZ))
+
+    def scored(self, frames: FloatArray) -> FloatArray:
+        """The descriptors (T', P) of ``frames`` (T, P) that are scored (every
+        :attr:`score_stride`-th, from the first)."""
+        return frames[:: self.score_stride]
 
 
 def check_view(view: Sequence[str] | None, name: str) -> tuple[str, ...] | None:

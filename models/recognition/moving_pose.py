@@ -188,8 +188,8 @@ class MovingPoseMember:
         self,
     ) -> tuple[IntArray, IntArray, NDArray[Any], NDArray[Any]]:
         """What :meth:`frame_scores` needs of the training frames, computed once: the
-        classes that have frames, the first row of each, the transposed frames times −2 and their
-        squared norms (single precision with a codebook)."""
+        classes that have frames, the first row of each, the transposed frames times −2
+        and their squared norms (single precision with a codebook)."""
         counts = np.bincount(self.train_class, minlength=self.n_classes)
         present = np.flatnonzero(counts).astype(np.int64)
         starts = np.asarray((np.cumsum(counts) - counts)[present], dtype=np.int64)

@@ -14,6 +14,7 @@ priors is the unknown rule's *density* test.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -137,9 +138,15 @@ class NaiveBayesMember:
     def loglik(self, Xs: FloatArray) -> FloatArray:
         """Log-likelihood plus log-prior (n, K) of standardised rows ``Xs`` (n, D)."""
         U = Xs @ self.proj + self.offset
+        log_norm, inv_var = self._gauss
         diff = U[:, None, :] - self.theta[None]
-        ll = -0.5 * (np.log(2 * np.pi * self.var)[None] + diff**2 / self.var[None]).sum(-1)
+        ll = log_norm[None] - 0.5 * (diff**2 * inv_var[None]).sum(-1)
         return np.asarray(ll + self.logprior)
+
+    @functools.cached_property
+    def _gauss(self) -> tuple[FloatArray, FloatArray]:
+        """The Gaussians' log normalisers (K,) and inverse variances (K, q), once."""
+        return -0.5 * np.log(2 * np.pi * self.var).sum(-1), 1.0 / self.var
 
     def log_density(self, Xs: FloatArray) -> FloatArray:
         """Class-conditional log-density log p(x | class) (n, K) of standardised rows
