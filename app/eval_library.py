@@ -311,13 +311,17 @@ def evaluate_library(
 
 
 def _summarise_parts(report: LibraryReport) -> None:
-    """The report's summaries per part (tuning, held-out) and group."""
-    for part, tuning in (("tuning", True), ("held-out", False)):
+    """The report's summaries per part (tuning, held-out, all participants) and group."""
+    parts: tuple[tuple[str, bool | None], ...] = (
+        ("tuning", True), ("held-out", False), ("all", None),
+    )  # fmt: skip
+    for part, tuning in parts:
         for group in ("child", "adult"):
             ts = [
                 t
                 for t in report.trials
-                if (t.participant in KG_TUNING_PARTICIPANTS) == tuning and t.group == group
+                if t.group == group
+                and (tuning is None or (t.participant in KG_TUNING_PARTICIPANTS) == tuning)
             ]
             if ts:
                 report.summaries[f"{part}/{group}"] = summarise(ts, group)

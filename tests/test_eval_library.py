@@ -55,8 +55,9 @@ def test_each_half_is_answered_by_a_rule_fitted_on_the_other(
     assert fitted_on[0].isdisjoint(tuning) and fitted_on[1] <= tuning
     assert len(report.trials) == len(trials)
     assert set(report.summaries) == {
-        "tuning/child", "tuning/adult", "held-out/child", "held-out/adult",
-    }  # fmt: skip
+        f"{part}/{group}" for part in ("tuning", "held-out", "all") for group in ("child", "adult")
+    }
+    assert report.summaries["all/child"].participants == 6
     # well-separated trials: the performances are named, the other movements are not
     lib = [t for t in report.trials if t.truth]
     other = [t for t in report.trials if not t.truth]
