@@ -75,10 +75,13 @@ class ClassifierCache:
         return self._load(self.base_path(key))
 
     def save_base(self, key: str, clf: Any) -> None:
-        """Store the base of ``key``; bases of other keys are removed."""
-        for old in self.folder.glob("base-*.npz"):
-            if old != self.base_path(key):
-                old.unlink(missing_ok=True)
+        """Store the base of ``key``; bases of other keys are removed, and so are the
+        ``classifier-<key>.npz`` files of the former single-file cache (tens of MB
+        each, never read since)."""
+        for pattern in ("base-*.npz", "classifier-*.npz"):
+            for old in self.folder.glob(pattern):
+                if old != self.base_path(key):
+                    old.unlink(missing_ok=True)
         self._save(self.base_path(key), clf)
 
     # ------------------------------------------------------------------ current
