@@ -332,6 +332,10 @@ def _summarise_parts(report: LibraryReport) -> None:
 #: the issue's 5 % and 2 %, so that they hold on new people too).
 FIT_MAX_ACCEPT_OTHER: Final[float] = 0.03
 FIT_MAX_WRONG_NAME: Final[float] = 0.01
+#: The regularisation of the decision rule's logistic regressions (sklearn's C), chosen
+#: on the tuning participants (leave-one-participant-out among them): 0.1 with the
+#: Moving Pose member's own posterior among the features.
+FIT_C: Final[float] = 0.1
 
 
 @dataclass(frozen=True)
@@ -413,6 +417,7 @@ def fit_rule(described: Sequence[Described]) -> DecisionRule:
         groups=[d.participant for d in scored],
         max_accept_other=FIT_MAX_ACCEPT_OTHER,
         max_wrong_name=FIT_MAX_WRONG_NAME,
+        C=FIT_C,
     )
 
 

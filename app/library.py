@@ -740,7 +740,9 @@ def train_classifier(store: Store, cfg: AppConfig, seed: int = 0) -> Any:
 
 def load_decision_rule(base_key: str, path: Path = DECISION_RULE_FILE) -> Any:
     """The decision rule of ``path`` if it was calibrated for base classifier
-    ``base_key``, else None (a missing or unreadable file is logged)."""
+    ``base_key`` on the recogniser's decision features, else None (a missing or
+    unreadable file, or one of other features, is logged)."""
+    from models.recognition.answer import DECISION_FEATURES
     from models.recognition.decision import DecisionRule
 
     try:
@@ -753,10 +755,18 @@ def load_decision_rule(base_key: str, path: Path = DECISION_RULE_FILE) -> Any:
     if meta.get("base_key") != base_key:
         return None
     try:
-        return DecisionRule.from_json(json.dumps(meta["rule"]))
+        rule = DecisionRule.from_json(json.dumps(meta["rule"]))
     except (KeyError, ValueError) as err:
         log.warning("decision rule %s unusable (%s)", path, err)
         return None
+    if tuple(rule.names) != DECISION_FEATURES:
+        log.warning(
+            "decision rule %s was fitted on the features %s, the recogniser gives %s: not "
+            "used (refit it with naomi eval --library --fit-decision)",
+            path, list(rule.names), list(DECISION_FEATURES),
+        )  # fmt: skip
+        return None
+    return rule
 
 
 def rebuild(cfg: AppConfig) -> list[str]:

@@ -373,9 +373,10 @@ def test_the_shipped_decision_rule_is_used_only_for_its_classifier(tmp_path: Pat
     from app.library import load_decision_rule
     from models.recognition.answer import DECISION_FEATURES
 
+    d = len(DECISION_FEATURES)
     rule = {
-        "names": list(DECISION_FEATURES), "mean": [0.0] * 7, "scale": [1.0] * 7,
-        "coef_right": [0.0] * 7, "intercept_right": 0.0, "coef_mine": [0.0] * 7,
+        "names": list(DECISION_FEATURES), "mean": [0.0] * d, "scale": [1.0] * d,
+        "coef_right": [0.0] * d, "intercept_right": 0.0, "coef_mine": [0.0] * d,
         "intercept_mine": 0.0, "known_at": 0.8, "ask_at": 0.4,
     }
     path = tmp_path / "rule.json"
@@ -463,3 +464,24 @@ def test_a_childs_confirmed_windows_adapt_the_answers_and_survive_a_restart(
         assert store.delete("big_clap")
         assert store.adaptations("ana") == []
 
+
+
+def test_a_decision_rule_of_other_features_is_not_used(tmp_path: Path) -> None:
+    """A rule fitted on an older set of decision features (the file, or one saved with a
+    cached classifier) is refused with a message, not applied to features it does not
+    know."""
+    import json
+
+    from app.library import load_decision_rule
+    from models.recognition.answer import DECISION_FEATURES
+
+    names = list(DECISION_FEATURES[:7])
+    rule = {
+        "names": names, "mean": [0.0] * 7, "scale": [1.0] * 7, "coef_right": [0.0] * 7,
+        "intercept_right": 0.0, "coef_mine": [0.0] * 7, "intercept_mine": 0.0,
+        "known_at": 0.8, "ask_at": 0.4,
+    }  # fmt: skip
+    path = tmp_path / "rule.json"
+    path.write_text(json.dumps({"base_key": "abc", "rule": rule}))
+    assert len(DECISION_FEATURES) > 7
+    assert load_decision_rule("abc", path) is None

@@ -65,6 +65,14 @@ def test_decision_features_and_a_rule_that_asks(clf: MovementClassifier) -> None
     F = clf.decision_features(windows + others)
     assert F.shape == (len(windows) + len(others), len(DECISION_FEATURES))
     assert np.isfinite(F).all()
+    # the Moving Pose member's own view of the best movement
+    names = list(DECISION_FEATURES)
+    mp = clf.member_proba(windows, "moving_pose")
+    best = [clf.classes_.index(r.best) for r in clf.predict_with_confidence(windows)]
+    for f, q, c in zip(F[: len(windows)], mp, best, strict=True):
+        p = min(max(float(q[c]), 1e-6), 1 - 1e-6)
+        assert f[names.index("mp_best")] == pytest.approx(np.log(p / (1 - p)), abs=1e-6)
+        assert f[names.index("mp_agrees")] == float(int(np.argmax(q)) == c)
     # a rule that asks about everything that is not sure: thresholds at the extremes
     rule = DecisionRule(
         DECISION_FEATURES,
@@ -158,3 +166,17 @@ def test_own_examples_adapt_only_their_user(clf: MovementClassifier) -> None:
 
 def test_is_background() -> None:
     assert is_background("~kick") and not is_background("kick")
+
+
+def test_a_saved_rule_of_other_decision_features_is_dropped_on_load(
+    clf: MovementClassifier,
+) -> None:
+    old = ("p_best", "p_background")
+    clf.decision_rule = DecisionRule(
+        old, np.zeros(2), np.ones(2), np.zeros(2), 0.0, np.zeros(2), 0.0, known_at=0.9, ask_at=0.4
+    )
+    try:
+        again = MovementClassifier.from_arrays(clf.to_arrays())
+    finally:
+        clf.decision_rule = None
+    assert again.decision_rule is None

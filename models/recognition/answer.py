@@ -17,7 +17,11 @@ turns into known / ask / unknown:
 - ``doubt``: log of one minus the largest posterior of the members' static mixture;
 - ``density``: log of minus the largest NB log-density (floored at 1);
 - ``frame``: log of one plus the Moving Pose member's nearest-frame distance (0
-  without the member).
+  without the member);
+- ``mp_best``, ``mp_background``: the logits of the best movement's posterior and of
+  the background mass under the Moving Pose member alone (0 without the member);
+- ``mp_agrees``: 1 when the Moving Pose member alone puts the best movement first, else
+  0 (0.5 without the member).
 
 They are logs and logits so that a logistic regression on them is close to linear.
 """
@@ -43,6 +47,9 @@ DECISION_FEATURES: Final[tuple[str, ...]] = (
     "doubt",
     "density",
     "frame",
+    "mp_best",
+    "mp_background",
+    "mp_agrees",
 )
 _EPS: Final[float] = 1e-6
 
@@ -83,15 +90,27 @@ def decision_features(
     doubt: float,
     density: float,
     frame: float,
+    frame_post: FloatArray | None = None,
 ) -> FloatArray:
     """The decision features (len(DECISION_FEATURES),) of one window from its
-    posterior ``post`` (K,), the movement ``mask`` (K,) and the unknown rule's raw test
-    values for its best movement (``frame`` NaN without the Moving Pose member)."""
+    posterior ``post`` (K,), the movement ``mask`` (K,), the unknown rule's raw test
+    values for its best movement (``frame`` NaN without the Moving Pose member) and the
+    Moving Pose member's own posterior ``frame_post`` (K,; None without the member)."""
     p = np.asarray(post, dtype=np.float64)
     movements = np.sort(p[mask > 0])[::-1]
     first = float(movements[0])
     second = float(movements[1]) if len(movements) > 1 else 0.0
     background = float(p[mask == 0].sum())
+    if frame_post is None:
+        member = [0.0, 0.0, 0.5]
+    else:
+        q = np.asarray(frame_post, dtype=np.float64)
+        c = best_movement(p, mask)
+        member = [
+            _logit(float(q[c])),
+            _logit(float(q[mask == 0].sum())),
+            1.0 if int(np.argmax(q)) == c else 0.0,
+        ]
     return np.array(
         [
             _logit(first),
@@ -101,5 +120,6 @@ def decision_features(
             math.log(max(doubt, 0.0) + 1e-4),
             math.log(max(density, 1.0)),
             math.log(frame + 1.0) if math.isfinite(frame) and frame >= 0 else 0.0,
+            *member,
         ]
     )

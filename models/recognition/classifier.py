@@ -55,6 +55,7 @@ from models.body import FloatArray
 from models.dbmm import DbmmMixture
 from models.features import FEATURES_VERSION, moving_pose_size
 from models.recognition.answer import (
+    DECISION_FEATURES,
     best_movement,
     decision_features,
     is_background,
@@ -714,10 +715,11 @@ class MovementClassifier:
 
     def _window_proba(
         self, state: FittedState, window: FloatArray
-    ) -> tuple[FloatArray, FloatArray, float, float]:
+    ) -> tuple[FloatArray, FloatArray, float, float, FloatArray | None]:
         """One window's posterior (K,), standardised full-window features (D,), doubt
-        (1 − the largest full-window posterior, for the DBMM of its static mixture)
-        and the Moving Pose member's nearest-frame distance (NaN without it)."""
+        (1 − the largest full-window posterior, for the DBMM of its static mixture),
+        the Moving Pose member's nearest-frame distance (NaN without it) and that
+        member's own full-window posterior (K,; None without it)."""
         ex = self._extractor
         if self.method == "dbmm":
             # normalised once for the window features and the per-frame descriptors
@@ -728,19 +730,22 @@ class MovementClassifier:
             scores = [m.scores(obs)[0] for m in state.members]
             frame_dist = float("nan")
             names = [m.name for m in state.members]
-            if "moving_pose" in names:
-                frame_dist = -float(scores[names.index("moving_pose")][-1].max())
             steps = np.stack(
                 [softmax(s * m.temperature) for m, s in zip(state.members, scores, strict=True)],
                 axis=1,
             )  # (S, N, K)
+            frame_post = None
+            if "moving_pose" in names:
+                i = names.index("moving_pose")
+                frame_dist = -float(scores[i][-1].max())
+                frame_post = steps[-1, i]
             res = state.mixture.combine(steps)
             mix = state.mixture.static(steps[-1])
-            return res.posterior, Xs[-1], 1.0 - float(mix.max()), frame_dist
+            return res.posterior, Xs[-1], 1.0 - float(mix.max()), frame_dist, frame_post
         Xs = state.space.standardise(ex.features(window)[None])
         member = self._member_named(state, self.method)
         post = member_proba(member, Observations(Xs[None], [], 0, 1.0))[0, -1]
-        return post, Xs[0], 1.0 - float(post.max()), float("nan")
+        return post, Xs[0], 1.0 - float(post.max()), float("nan"), None
 
     def _novelty(
         self, state: FittedState, xs: FloatArray, c: int, doubt: float, frame_dist: float
@@ -763,7 +768,7 @@ class MovementClassifier:
         out = []
         for i, w in enumerate(ws):
             try:
-                post, xs, doubt, frame_dist = self._window_proba(state, w)
+                post, xs, doubt, frame_dist, frame_post = self._window_proba(state, w)
             except ValueError as err:
                 raise ValueError(f"windows[{i}]: {err}") from err
             c = best_movement(post, mask)
@@ -775,6 +780,7 @@ class MovementClassifier:
                 doubt=float(values[1]),
                 density=float(values[2]),
                 frame=float(values[3]),
+                frame_post=frame_post,
             )
             out.append((post, nov, feats))
         return out
@@ -1056,7 +1062,9 @@ class MovementClassifier:
             )
             clf.classes_ = classes
             if "decision.rule" in arrays:
-                clf.decision_rule = DecisionRule.from_json(str(np.asarray(arrays["decision.rule"])))
+                rule = DecisionRule.from_json(str(np.asarray(arrays["decision.rule"])))
+                # a rule saved with other decision features than today's cannot answer
+                clf.decision_rule = rule if tuple(rule.names) == DECISION_FEATURES else None
             if "decision.movements" in arrays:
                 clf.decision_rule_movements = frozenset(
                     json.loads(str(np.asarray(arrays["decision.movements"])))
