@@ -38,12 +38,12 @@ import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Final, Literal
+from typing import TYPE_CHECKING, Any, Final, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from models.datasets import list_kinder_gator, read_kinder_gator
+from models.datasets import KinderGatorEntry, list_kinder_gator, read_kinder_gator
 
 if TYPE_CHECKING:
     from models.recognition.decision import DecisionRule
@@ -86,6 +86,18 @@ N_BOOTSTRAP: Final[int] = 2000
 
 Decision = Literal["known", "ask", "unknown"]
 Kind = Literal["library", "related", "different"]
+
+
+def _about(entry: KinderGatorEntry) -> dict[str, Any]:
+    """What a trial's report says of who did which motion (the first fields of
+    :class:`Trial` and :class:`Described`)."""
+    return {
+        "participant": entry.participant,
+        "group": entry.group,
+        "motion": entry.motion,
+        "truth": KG_LIBRARY.get(entry.motion),
+        "kind": kind_of(entry.motion),
+    }
 
 
 def kind_of(motion: str) -> Kind:
@@ -292,11 +304,7 @@ def evaluate_library(
                 spent += time.perf_counter() - t1
                 report.trials.append(
                     Trial(
-                        participant=e.participant,
-                        group=e.group,
-                        motion=e.motion,
-                        truth=KG_LIBRARY.get(e.motion),
-                        kind=kind_of(e.motion),
+                        **_about(e),
                         decision=c.decision or "unknown",
                         movement=c.movement,
                         best=c.best,
@@ -385,11 +393,7 @@ def describe_trials(
                 best, f = lib.describe(rec.frames, rec.times)
                 out.append(
                     Described(
-                        participant=e.participant,
-                        group=e.group,
-                        motion=e.motion,
-                        truth=KG_LIBRARY.get(e.motion),
-                        kind=kind_of(e.motion),
+                        **_about(e),
                         best=best,
                         features=np.asarray(f, dtype=np.float64),
                     )
