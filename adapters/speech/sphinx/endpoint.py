@@ -62,7 +62,7 @@ COLD_WINDOW_FRAMES: Final = 300
 #: is speech in any case; once it is (a quiet room's floor is far under any voice) a frame
 #: more than TAIL_PEAK_DROP_DB under the peak is silence in any case (the faint decay
 #: of the last word).
-COLD_PEAK_DROP_DB: Final = 25.0
+COLD_PEAK_DROP_DB: Final = 22.0
 TAIL_PEAK_DROP_DB: Final = 40.0
 
 
