@@ -138,9 +138,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 pickle.dump(light, fout)
     strict = defaults.strict_intents
     chosen = defaults
-    if args.tune:
-        tunable = [o for o in outcomes if o.clip.intent is None
-                   or (o.clip.condition, o.clip.lead_s) in ev.COMMAND_CONDITIONS]
+    tunable = [o for o in outcomes if o.clip.intent is None
+               or (o.clip.condition, o.clip.lead_s) in ev.COMMAND_CONDITIONS]
+    if args.tune and len({o.clip.intent is None for o in tunable}) < 2:
+        picked = "nothing (choosing needs commands and chatter: read all parts' caches)"
+    elif args.tune:
         chosen, _ = ev.tune_settings(tunable, defaults, parse)
         picked = ", ".join(f"{n}={_value(getattr(chosen, n))}" for n in ev.TUNED)
     rule, grammar_alone = Rejection(chosen), Rejection(open_settings)

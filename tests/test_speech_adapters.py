@@ -530,6 +530,54 @@ def test_unexplained_counts_loud_silence_but_not_a_words_own_edges() -> None:
     assert score(decoded(len(hidden) - 1), hidden).unexplained > 0.6
 
 
+def test_english_scores_compare_the_grammar_with_the_everyday_word_search() -> None:
+    """Chatter forced onto "freeze" while the everyday-word search heard other words
+    explaining the same frames far better; a command it heard as the same word."""
+    from adapters.speech.sphinx.decoders import Decoded, Segment
+    from adapters.speech.sphinx.rejection import score
+
+    words = (Segment("<sil>", 0, 19, -100.0), Segment("freeze", 20, 59, -1200.0),
+             Segment("<sil>", 60, 79, -100.0))
+    phones = (Segment("SIL", 0, 19, -100.0), Segment("F", 20, 59, -600.0),
+              Segment("SIL", 60, 79, -100.0))
+    levels = [10.0] * 20 + [70.0] * 40 + [10.0] * 20
+    chatter = (Segment("<s>", 0, 19, -100.0), Segment("ice", 20, 39, -200.0),
+               Segment("cream", 40, 59, -200.0), Segment("</s>", 60, 79, -100.0))
+    heard = (Segment("<s>", 0, 19, -100.0), Segment("freeze(2)", 21, 58, -1100.0),
+             Segment("<sil>", 59, 79, -150.0))
+    forced = score(Decoded("freeze", words, phones, 80, (5, 0, 0), chatter), levels)
+    right = score(Decoded("freeze", words, phones, 80, (5, 0, 0), heard), levels)
+    assert forced.english_ratio == pytest.approx((-1200.0 + 400.0) / 40)
+    assert forced.english_overlap == 0.0
+    assert right.english_overlap == 1.0 and right.english_ratio > forced.english_ratio
+    off = score(Decoded("freeze", words, phones, 80, (5, 0, 0)), levels)  # word_search 0
+    assert (off.english_ratio, off.english_overlap) == (0.0, 0.0)
+    assert off.phone_ratio == forced.phone_ratio
+
+
+@pytest.mark.skipif(not HAVE_SPHINX, reason="pocketsphinx is not installed")
+def test_everyday_word_search_vocabulary_and_bad_language_model(tmp_path: Path) -> None:
+    from adapters.speech.sphinx import CommandRecognizer
+    from adapters.speech.sphinx.decoders import (
+        default_dictionary,
+        default_lm,
+        english_words,
+        frequent_words,
+    )
+
+    common = frequent_words(default_lm(), default_dictionary(), 50)
+    assert len(common) == 50 and common[0] == "the" and {"and", "you"} <= set(common)
+    # the shipped list is the same ranking (read, not computed, at start-up)
+    assert english_words(default_lm(), default_dictionary(), 50) == common
+    bad = tmp_path / "model.lm"
+    bad.write_text("not a language model\n")
+    with pytest.raises(FatalAdapterError, match="general_lm"):
+        CommandRecognizer(SphinxSettings(general_lm=str(bad)), jsgf=commands.jsgf()).setup()
+    with pytest.raises(FatalAdapterError, match="general_lm"):
+        CommandRecognizer(SphinxSettings(general_lm=str(tmp_path / "none.lm")),
+                          jsgf=commands.jsgf()).setup()
+
+
 def test_sphinx_adapter_has_the_app_grammar_from_the_context() -> None:
     ctx = context()
     adapter = SphinxSpeechIn(SphinxSettings(source="stdin"), RecordingBus(), ctx,

@@ -63,6 +63,8 @@ SELF_NOISE_DB: Final = 50.0
 TAIL_S: Final = 0.8
 
 Parse = Callable[[str], tuple[str | None, str | None]]
+#: (text, intent, argument) of an utterance to speak; intent None: chatter.
+Item = tuple[str, str | None, str | None]
 
 
 def read_corpus(path: str | Path) -> list[tuple[str, str]]:

@@ -1,14 +1,18 @@
-"""The pocketsphinx searches run over each utterance: the command grammar and a free
-phone loop of the same acoustic model (the yardstick of the rejection)."""
+"""The pocketsphinx searches run over each utterance: the command grammar, a free phone
+loop of the same acoustic model and a search over everyday English words (the general
+language model restricted to its most frequent words and the grammar's: the
+yardsticks of the rejection)."""
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 from adapters.base import FatalAdapterError, import_optional
 from adapters.speech.sphinx.audio import SAMPLE_RATE
@@ -40,9 +44,10 @@ class Segment:
 
 @dataclass(frozen=True)
 class Decoded:
-    """The two best paths over one utterance: ``text`` the grammar's words (empty when
+    """The best paths over one utterance: ``text`` the grammar's words (empty when
     the search found none), ``words`` its segments with silences and fillers,
-    ``phones`` the phone loop's; ``frames`` the utterance's feature frames;
+    ``phones`` the phone loop's, ``english`` the everyday-word search's (empty when it
+    is off, ``word_search: 0``); ``frames`` the utterance's feature frames;
     ``word_phones`` the number of phones of each of ``words`` in the dictionary (0 for
     silences and fillers; empty when not known)."""
 
@@ -51,6 +56,7 @@ class Decoded:
     phones: tuple[Segment, ...]
     frames: int
     word_phones: tuple[int, ...] = ()
+    english: tuple[Segment, ...] = ()
 
 
 def _segments(logmath: Any, decoder: Any) -> tuple[Segment, ...]:
@@ -63,6 +69,79 @@ def _segments(logmath: Any, decoder: Any) -> tuple[Segment, ...]:
     return tuple(out)
 
 
+def default_lm() -> str:
+    """The general US English language model that ships with pocketsphinx."""
+    ps: Any = import_optional("pocketsphinx", "asr")
+    return os.path.join(ps.get_model_path(), "en-us", "en-us.lm.bin")
+
+
+def default_dictionary() -> str:
+    """The pronunciation dictionary that ships with pocketsphinx."""
+    ps: Any = import_optional("pocketsphinx", "asr")
+    return os.path.join(ps.get_model_path(), "en-us", "cmudict-en-us.dict")
+
+
+_VARIANT = re.compile(r"\(\d+\)$")
+
+
+def base_word(word: str) -> str:
+    """A dictionary word without its variant mark (``read(2)`` → ``read``)."""
+    return _VARIANT.sub("", word)
+
+
+#: The shipped list: the most frequent words of the default model and dictionary
+#: (:func:`write_english_words`), so that no start-up ranks 130 000 words again.
+ENGLISH_WORDS: Final = Path(__file__).with_name("english_words.txt")
+
+
+@functools.lru_cache(maxsize=4)
+def frequent_words(lm_path: str, dict_path: str, n: int) -> tuple[str, ...]:
+    """The ``n`` words of the dictionary at ``dict_path`` that the n-gram model at
+    ``lm_path`` finds most probable alone (unigram), most probable first (ties in
+    alphabetical order)."""
+    ps: Any = import_optional("pocketsphinx", "asr")
+    try:
+        lm = ps.NGramModel(ps.Config(loglevel="FATAL"), ps.LogMath(), lm_path)
+    except (RuntimeError, ValueError) as err:
+        raise FatalAdapterError(
+            f"speech_in.general_lm {lm_path!r} is not an n-gram language model: {err}"
+        ) from err
+    text = Path(dict_path).read_text(encoding="utf-8", errors="replace")
+    words = {base_word(line.split(None, 1)[0]) for line in text.splitlines()
+             if line.strip() and not line.startswith(";")}
+    probs = sorted(((lm.prob([w]), w) for w in words if not w.startswith("<")),
+                   key=lambda t: (-t[0], t[1]))
+    return tuple(w for p, w in probs[:n] if p > _UNKNOWN_PROB)
+
+
+#: What ``NGramModel.prob`` returns for a word the model does not know.
+_UNKNOWN_PROB: Final = -536870912
+
+
+def english_words(lm_path: str, dict_path: str, n: int) -> tuple[str, ...]:
+    """:func:`frequent_words`, read from :data:`ENGLISH_WORDS` for pocketsphinx's own
+    model and dictionary (``n`` up to its length)."""
+    own = (os.path.samefile(lm_path, default_lm())
+           and os.path.samefile(dict_path, default_dictionary()))
+    if own and ENGLISH_WORDS.is_file():
+        shipped = [w for w in ENGLISH_WORDS.read_text(encoding="utf-8").split("\n")
+                   if w and not w.startswith("#")]
+        if n <= len(shipped):
+            return tuple(shipped[:n])
+    return frequent_words(lm_path, dict_path, n)
+
+
+def write_english_words(n: int = 5000) -> None:
+    """Write :data:`ENGLISH_WORDS` from pocketsphinx's own model and dictionary."""
+    words = frequent_words(default_lm(), default_dictionary(), n)
+    ENGLISH_WORDS.write_text(
+        f"# The {len(words)} words of pocketsphinx's en-us.lm.bin most probable alone "
+        "(unigram) that\n# cmudict-en-us.dict holds, most probable first: written by\n"
+        "# adapters.speech.sphinx.decoders.write_english_words (the word search,\n"
+        "# word_search: N, takes the first N).\n" + "\n".join(words) + "\n",
+        encoding="utf-8")
+
+
 def fsg_text(fsg: Any) -> str:
     """The text form of a pocketsphinx ``FsgModel`` (it can only write to a file)."""
     with tempfile.TemporaryDirectory(prefix="naomi-fsg-") as tmp:
@@ -73,6 +152,9 @@ def fsg_text(fsg: Any) -> str:
 
 class Searches:
     """The grammar search and the phone loop, fed the same audio.
+
+    With ``word_search`` > 0 a third search runs alongside: the general language model
+    (``general_lm``) over its ``word_search`` most frequent words and the grammar's.
 
     ``start()``, ``process(pcm)`` (any number of times), ``end()`` → :class:`Decoded`;
     ``partial()`` is the grammar's best words so far. ``batch(pcm)`` decodes a whole
@@ -87,6 +169,7 @@ class Searches:
         self.state: GrammarState | None = None
         self._grammar: Any = None
         self._phones: Any = None
+        self._english: Any = None
         self._logmath: Any = None
 
     def _options(self) -> dict[str, Any]:
@@ -145,6 +228,49 @@ class Searches:
         self._grammar = decoder
         self._phones = phones
         self._logmath = decoder.get_logmath()
+        if self.settings.word_search > 0:
+            self._english = self._word_search(ps, kwargs, decoder)
+
+    def _word_search(self, ps: Any, kwargs: dict[str, Any], grammar: Any) -> Any:
+        """The everyday-word search: the general language model over a dictionary of
+        its most frequent words and the grammar's (first pass only: it is a
+        yardstick, and it runs while the child speaks)."""
+        s = self.settings
+        lm_path = s.general_lm or default_lm()
+        dict_path = s.dictionary or default_dictionary()
+        if not Path(lm_path).is_file():
+            raise FatalAdapterError(
+                f"speech_in.general_lm {lm_path!r} does not exist (expected an n-gram "
+                "language model such as pocketsphinx's en-us.lm.bin; word_search: 0 "
+                "turns the everyday-word search off)")
+        chosen = set(english_words(lm_path, dict_path, s.word_search))
+        chosen |= {base_word(w) for w in grammar_words(self.grammar)}
+        lines = []
+        for line in Path(dict_path).read_text(encoding="utf-8", errors="replace").splitlines():
+            parts = line.split(None, 1)
+            if len(parts) == 2 and base_word(parts[0]) in chosen:
+                lines.append(line)
+        known = {base_word(ln.split(None, 1)[0]) for ln in lines}
+        for word in sorted(chosen - known):  # e.g. speech_in.pronunciations
+            pron = grammar.lookup_word(word)
+            if pron:
+                lines.append(f"{word} {pron}")
+        opts = dict(kwargs)
+        opts.update({"lm": lm_path, "fwdflat": False, "bestpath": False})
+        with tempfile.TemporaryDirectory(prefix="naomi-words-") as tmp:
+            path = os.path.join(tmp, "words.dict")
+            Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+            opts["dict"] = path
+            try:
+                english = ps.Decoder(**opts)
+            except (RuntimeError, ValueError) as err:
+                raise FatalAdapterError(
+                    f"pocketsphinx could not load the everyday-word search ({lm_path}): {err}"
+                ) from err
+        return english
+
+    def _all(self) -> tuple[Any, ...]:
+        return tuple(d for d in (self._grammar, self._phones, self._english) if d is not None)
 
     def _prepare(self, decoder: Any, grammar: str) -> str:
         """Add missing pronunciations and drop the phrases with unknown words."""
@@ -172,13 +298,13 @@ class Searches:
     # one utterance -------------------------------------------------------------
 
     def start(self) -> None:
-        self._grammar.start_utt()
-        self._phones.start_utt()
+        for d in self._all():
+            d.start_utt()
 
     def process(self, pcm: bytes) -> None:
         if pcm:
-            self._grammar.process_raw(pcm, False, False)
-            self._phones.process_raw(pcm, False, False)
+            for d in self._all():
+                d.process_raw(pcm, False, False)
 
     def partial(self) -> list[str]:
         """The grammar's best words so far (fillers included)."""
@@ -186,14 +312,14 @@ class Searches:
         return hyp.hypstr.split() if hyp is not None else []
 
     def end(self) -> Decoded:
-        self._grammar.end_utt()
-        self._phones.end_utt()
+        for d in self._all():
+            d.end_utt()
         return self._result()
 
     def abort(self) -> None:
         """End the utterance in progress without a result."""
-        self._grammar.end_utt()
-        self._phones.end_utt()
+        for d in self._all():
+            d.end_utt()
 
     def batch_grammar(self, pcm: bytes) -> list[str]:
         """The grammar's words for ``pcm`` decoded whole (a trial before the end)."""
@@ -205,9 +331,9 @@ class Searches:
         return self.partial()
 
     def batch(self, pcm: bytes, *, grammar: bool = True) -> Decoded:
-        """Both searches over ``pcm`` decoded whole; ``grammar=False`` keeps the
+        """All searches over ``pcm`` decoded whole; ``grammar=False`` keeps the
         grammar's result of the last :meth:`batch_grammar` of the same audio."""
-        for d in (self._grammar, self._phones) if grammar else (self._phones,):
+        for d in self._all() if grammar else self._all()[1:]:
             d.start_utt()
             if pcm:
                 d.process_raw(pcm, False, True)
@@ -224,6 +350,7 @@ class Searches:
             phones=_segments(self._logmath, self._phones),
             frames=int(self._grammar.n_frames()),
             word_phones=tuple(self.phone_count(w.word) for w in words),
+            english=_segments(self._logmath, self._english) if self._english is not None else (),
         )
 
     def phone_count(self, word: str) -> int:

@@ -96,6 +96,10 @@ class Recognition:
             "unexplained": round(sc.unexplained, 3),
             "outside": round(sc.outside, 3),
             "phones": sc.phones,
+            "english_ratio": _round(sc.english_ratio),
+            "english_overlap": round(sc.english_overlap, 3),
+            "english": " ".join(e.word for e in self.decoded.english
+                                if not is_filler(e.word)) if self.decoded else "",
             "words": [{"word": w, "score": r} for w, r in sc.word_scores],
             "speech_s": [round(self.start_s, 3), round(self.end_s, 3)],
             "decided_s": round(self.decided_s, 3),

@@ -23,7 +23,14 @@ path is tells how much the grammar had to force what was heard:
 * ``phones``: how many phones the words hold. A long command forced onto chatter
   scores badly; a one-syllable command needs little to be matched, so the same ratio
   means less; ``frames_per_phone``: the words' span over their phones (a command
-  stretched over a longer sentence is slow).
+  stretched over a longer sentence is slow);
+* ``english_ratio``: (grammar path − everyday-word path) acoustic log-likelihood per
+  frame over the grammar's words, the second yardstick: a search over the general
+  language model's most frequent words (``word_search``) explains chatter with the
+  words that were said, and a command with the command's own words (they are in its
+  vocabulary), so chatter scores far under 0 and a command near it;
+* ``english_overlap``: the share of the grammar's words that the everyday-word search
+  also heard within their frames (give or take :data:`EDGE_FRAMES`).
 
 The confidence is a logistic function of all of them: ``(phone_ratio − score_mid) /
 score_scale + Σ score_weights[name] · value`` (the weights are fitted on the tuning
@@ -44,7 +51,7 @@ from typing import Final
 import numpy as np
 
 from adapters.speech.sphinx.automaton import is_filler
-from adapters.speech.sphinx.decoders import Decoded, Segment
+from adapters.speech.sphinx.decoders import Decoded, Segment, base_word
 from adapters.speech.sphinx.settings import REJECTION_FEATURES as FEATURES
 from adapters.speech.sphinx.settings import SphinxSettings
 
@@ -62,6 +69,8 @@ class Scores:
     word_scores: tuple[tuple[str, float], ...] = ()
     outside: float = 0.0
     phones: int = 0
+    english_ratio: float = 0.0
+    english_overlap: float = 0.0
 
     @classmethod
     def empty(cls) -> Scores:
@@ -123,7 +132,8 @@ def score(decoded: Decoded, levels: Sequence[float], *, edge: int = EDGE_FRAMES,
     if not spoken:
         return Scores.empty()
     frames = max(decoded.frames, max(s.end for s in decoded.words) + 1,
-                 max((s.end for s in decoded.phones), default=0) + 1, len(levels))
+                 max((s.end for s in decoded.phones), default=0) + 1,
+                 max((s.end for s in decoded.english), default=0) + 1, len(levels))
     loop = _per_frame(decoded.phones, frames)
     path = _per_frame(decoded.words, frames)
     lo, hi = spoken[0].start, spoken[-1].end + 1
@@ -152,13 +162,21 @@ def score(decoded: Decoded, levels: Sequence[float], *, edge: int = EDGE_FRAMES,
     around = np.ones(frames, dtype=bool)
     around[max(0, lo - edge) : hi + edge] = False
     outside = float(np.sum(loud & around)) / n_loud
+    english_ratio, english_overlap = 0.0, 0.0
+    if decoded.english:
+        english = _per_frame(decoded.english, frames)
+        english_ratio = float(path[lo:hi].sum() - english[lo:hi].sum()) / n
+        heard = {base_word(e.word) for e in decoded.english
+                 if not is_filler(e.word) and e.end >= lo - edge and e.start < hi + edge}
+        english_overlap = sum(base_word(w.word) in heard for w in spoken) / len(spoken)
     if decoded.word_phones:
         phones = sum(decoded.word_phones)
     elif phone_count is not None:
         phones = sum(phone_count(s.word) for s in spoken)
     else:
         phones = 0
-    return Scores(n, ratio, worst, unexplained, word_scores, outside, phones)
+    return Scores(n, ratio, worst, unexplained, word_scores, outside, phones,
+                  english_ratio, english_overlap)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ DEFAULT_PRONUNCIATIONS: Final[dict[str, str]] = {
 #: The scores besides the path ratio that the confidence may weigh (``score_weights``;
 #: see :mod:`adapters.speech.sphinx.rejection`).
 REJECTION_FEATURES: Final = ("worst_word", "unexplained", "outside", "phones",
-                              "frames_per_phone")
+                              "frames_per_phone", "english_ratio", "english_overlap")
 
 #: Intents that change what the robot does in the middle of a lesson: held to the
 #: stricter thresholds (``strict_*``), as hard to fire by accident as ``freeze``.
@@ -77,6 +77,18 @@ class SphinxSettings(BaseModel):
                                  "frames_per_phone": -0.04382})
     strict_min_word_score: float = Field(default=-1e9)
     strict_max_unexplained: float = Field(default=1.0, ge=0.0, le=1.0)
+    word_search: int = Field(
+        default=1000, ge=0, le=200000,
+        description="a third search over everyday English: the general language model "
+        "restricted to its this many most frequent words and the grammar's, decoded "
+        "alongside the grammar as a yardstick of the rejection (english_ratio, "
+        "english_overlap); 0: off (then the fitted weights of those scores must be 0)",
+    )
+    general_lm: str | None = Field(
+        default=None,
+        description="n-gram language model of the word search (default: pocketsphinx's "
+        "en-us.lm.bin; its words must be in the dictionary)",
+    )
     # endpointing -------------------------------------------------------------------
     end_silence_s: float = Field(
         default=0.4, ge=0.03, le=2.0,
