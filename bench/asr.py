@@ -107,8 +107,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     defaults = SphinxSettings()
     open_settings = defaults.model_copy(update={
         "min_confidence": 0.0, "score_mid": -1e6, "min_word_score": -1e12,
-        "max_unexplained": 1.0, "strict_min_confidence": 0.0,
+        "max_unexplained": 1.0, "max_outside": 1.0, "strict_min_confidence": 0.0,
         "strict_min_word_score": -1e12, "strict_max_unexplained": 1.0,
+        "strict_max_outside": 1.0, "strict_score_mid": -1e6,
     })
     caches = [Path(c) for c in args.cache.split(",")] if args.cache else []
     cache = caches[0] if len(caches) == 1 else None

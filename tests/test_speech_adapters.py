@@ -13,6 +13,7 @@ import threading
 import time
 import wave
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -483,7 +484,7 @@ def test_rejection_rule_names_the_threshold_that_failed() -> None:
                        min_word_score=-50.0, max_unexplained=0.3, strict_min_confidence=0.9,
                        strict_score_mid=None, strict_score_scale=None,
                        strict_score_weights=None, strict_min_word_score=-30.0,
-                       strict_max_unexplained=0.1)
+                       strict_max_unexplained=0.1, max_outside=0.3, strict_max_outside=0.1)
     rule = Rejection(s)
     good = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.0)
     assert rule.confidence(good) == pytest.approx(1 / (1 + np.exp(-5.0)))
@@ -501,6 +502,10 @@ def test_rejection_rule_names_the_threshold_that_failed() -> None:
     hidden = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.2)
     assert rule.decide("show me wave", "show", hidden).accepted
     assert "unexplained" in rule.decide("yes", "yes", hidden).reason
+    around = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.0, outside=0.2)
+    assert rule.decide("show me wave", "show", around).accepted
+    assert "outside 0.20 > strict 0.1" in rule.decide("yes", "yes", around).reason
+    assert "outside" in rule.decide("show me wave", "show", replace(around, outside=0.5)).reason
     assert rule.confidence(Scores.empty()) == 0.0
 
 
@@ -617,8 +622,10 @@ def test_rejection_curve_is_fitted_and_thresholds_tuned_per_group_under_the_limi
         + [outcome(None, "", -math.inf) for _ in range(340)]
     )
     # limits: chatter as a command 2 of 421 (0.5 %), as a strict intent 1 (0.25 %)
-    chosen, s = ev.tune_settings(outcomes, SphinxSettings(), parse)
+    open_gates = SphinxSettings(max_outside=1.0, strict_max_outside=1.0)
+    chosen, s = ev.tune_settings(outcomes, open_gates, parse, features=("outside", "phones"))
     assert chosen.score_scale > 0 and chosen.score_weights["outside"] < 0
+    assert (chosen.max_outside, chosen.strict_max_outside) == (1.0, 1.0)  # kept
     assert s.chatter_accepted <= 2 and s.chatter_strict <= 1
     assert s.correct >= 30, s.missed
     rule = Rejection(chosen)
@@ -627,6 +634,13 @@ def test_rejection_curve_is_fitted_and_thresholds_tuned_per_group_under_the_limi
                                                   phones=4)).accepted
     assert not rule.decide("show me wave", "show", Scores(90, -30.0, -30.0, 0.0, outside=0.4,
                                                           phones=9)).accepted
+    # with the gates, the chatter that leaves speech around its words is out before
+    # the fit: only the clear "stop" is left to the curve, and every command is heard
+    gated, g = ev.tune_settings(outcomes, SphinxSettings(max_outside=0.1,
+                                                         strict_max_outside=0.1), parse)
+    assert g.chatter_accepted <= 1 and g.correct >= 39, g.missed
+    assert not Rejection(gated).decide("stop", "stop", Scores(40, -6.0, -6.0, 0.0,
+                                                              outside=0.3, phones=4)).accepted
     with pytest.raises(ValueError, match="right commands and chatter"):
         ev.tune_settings([outcome("stop", "stop", -8.0)] * 3, SphinxSettings(), parse)
 

@@ -30,8 +30,7 @@ from adapters.speech import synthetic as syn
 from adapters.speech.sphinx.audio import SAMPLE_RATE
 from adapters.speech.sphinx.recognizer import CommandRecognizer, Recognition
 from adapters.speech.sphinx.rejection import Rejection, Scores, score
-from adapters.speech.sphinx.settings import REJECTION_FEATURES as FEATURES
-from adapters.speech.sphinx.settings import SphinxSettings
+from adapters.speech.sphinx.settings import REJECTION_FEATURES, SphinxSettings
 
 #: Voices the thresholds are chosen with (male, female, child-like pitch).
 TUNE_VOICES: Final = (
@@ -58,6 +57,11 @@ SLOT_EXAMPLES: Final = ("big wave", "airplane")
 COMMAND_CONDITIONS: Final = (("quiet", 0.5), ("quiet", 0.0), ("babble20", 0.5),
                              ("babble20", 0.0))
 CHATTER_CONDITIONS: Final = (("babble20", 0.5), ("quiet", 0.5))
+#: The scores the fitted confidence weighs besides the path ratio: every one but those
+#: the gates judge (``unexplained``, ``outside``: within a gate of 0.02 they say
+#: nothing more, and a fit gives them weights of either sign).
+CURVE_FEATURES: Final = tuple(f for f in REJECTION_FEATURES
+                              if f not in ("unexplained", "outside"))
 SNR_DB: Final = 20.0
 SELF_NOISE_DB: Final = 50.0
 TAIL_S: Final = 0.8
@@ -343,7 +347,7 @@ def summarise(
 class _Table:
     """Every utterance with a parsable hypothesis, as arrays: its clip, whether its
     intent is strict, right for its clip, and its scores (``x``: phone_ratio then
-    :data:`~adapters.speech.sphinx.settings.REJECTION_FEATURES`, one row each)."""
+    ``features``, one row each)."""
 
     clip: np.ndarray
     strict: np.ndarray
@@ -354,57 +358,77 @@ class _Table:
     n_clips: int
 
 
-def _table(outcomes: Sequence[Outcome], parse: Parse, strict: Sequence[str]) -> _Table:
+def _table(outcomes: Sequence[Outcome], parse: Parse, strict: Sequence[str],
+           gates: Rejection | None = None,
+           features: Sequence[str] = CURVE_FEATURES) -> _Table:
+    """The :class:`_Table` of ``outcomes``; with ``gates``, only the utterances that
+    pass its gates (:meth:`Rejection.gated`)."""
     rows, xs, scores = [], [], []
     for c, o in enumerate(outcomes):
         for r in o.results:
             intent = parse(r.hypothesis)[0] if r.hypothesis else None
             if intent is None:
                 continue
+            if gates is not None and gates.gated(r.scores, strict=intent in strict):
+                continue
             rows.append((c, intent in strict, intent == o.clip.intent))
-            xs.append([r.scores.phone_ratio] + [r.scores.feature(n) for n in FEATURES])
+            xs.append([r.scores.phone_ratio] + [r.scores.feature(n) for n in features])
             scores.append(r.scores)
     cols = list(zip(*rows, strict=True)) if rows else [()] * 3
     return _Table(
         np.array(cols[0], dtype=int), np.array(cols[1], dtype=bool),
-        np.array(cols[2], dtype=bool), np.array(xs, dtype=float).reshape(-1, 1 + len(FEATURES)),
+        np.array(cols[2], dtype=bool), np.array(xs, dtype=float).reshape(-1, 1 + len(features)),
         scores, np.array([o.clip.intent is not None for o in outcomes]), len(outcomes),
     )
 
 
 def fit_weights(outcomes: Sequence[Outcome], base: SphinxSettings, parse: Parse, *,
-                strict: bool = False) -> SphinxSettings:
-    """``base`` with a confidence curve (``score_mid``, ``score_scale``,
+                strict: bool = False,
+                features: Sequence[str] = CURVE_FEATURES) -> SphinxSettings:
+    """``base`` with a confidence curve over the path ratio and ``features``
+    (``score_mid``, ``score_scale``,
     ``score_weights``; with ``strict`` the ``strict_score_*`` ones, fitted on the
     hypotheses of strict intents only) fitted on ``outcomes`` (decoded with every
     threshold open): a logistic regression of right hypotheses against the chatter's
-    (classes weighted equally; scores clipped to ±100 for the fit)."""
+    among those that pass ``base``'s gates (``max_unexplained``, ``max_outside``;
+    classes weighted equally; scores clipped to ±100 and standardised for the fit).
+    When the path ratio's own coefficient comes out negative (another score carries
+    its information), the curve is written with ``score_scale`` 1 and the rest of the
+    ratio's coefficient as ``score_weights["phone_ratio"]``."""
     from sklearn.linear_model import LogisticRegression
 
-    t = _table(outcomes, parse, base.strict_intents)
+    t = _table(outcomes, parse, base.strict_intents, Rejection(base), features)
     chatter = ~t.is_command[t.clip]
     keep = (t.right | chatter) & np.all(np.isfinite(t.x), axis=1)
     if strict:
         keep &= t.strict
     if len(set(t.right[keep])) < 2:
         raise ValueError("fitting the confidence needs right commands and chatter")
+    x = np.clip(t.x[keep], -100.0, 100.0)
+    mu, sd = x.mean(axis=0), x.std(axis=0)
+    sd[sd < 1e-9] = 1.0
     lr = LogisticRegression(C=1.0, class_weight="balanced", max_iter=5000)
-    lr.fit(np.clip(t.x[keep], -100.0, 100.0), t.right[keep])
-    a, b = lr.coef_[0], float(lr.intercept_[0])
-    if a[0] <= 0:
-        raise ValueError("the fitted confidence does not grow with the path ratio")
+    lr.fit((x - mu) / sd, t.right[keep])
+    a = lr.coef_[0] / sd
+    b = float(lr.intercept_[0]) - float(np.dot(a, mu))
+    weights = {n: round(float(w), 5) for n, w in zip(features, a[1:], strict=True)}
+    if a[0] > 1e-6:
+        mid, scale = -b / a[0], 1.0 / a[0]
+    else:
+        mid, scale = -b, 1.0
+        weights["phone_ratio"] = round(float(a[0]) - 1.0, 5)
     prefix = "strict_" if strict else ""
     return base.model_copy(update={
-        f"{prefix}score_mid": round(float(-b / a[0]), 3),
-        f"{prefix}score_scale": round(float(1.0 / a[0]), 4),
-        f"{prefix}score_weights": {n: round(float(w), 5)
-                                   for n, w in zip(FEATURES, a[1:], strict=True)},
+        f"{prefix}score_mid": round(float(mid), 3),
+        f"{prefix}score_scale": round(float(scale), 4),
+        f"{prefix}score_weights": weights,
     })
 
 
 def tune_settings(
     outcomes: Sequence[Outcome], base: SphinxSettings, parse: Parse, *,
     max_chatter: float = 0.005, max_strict: float = 0.0025,
+    features: Sequence[str] = CURVE_FEATURES,
 ) -> tuple[SphinxSettings, Summary]:
     """The rejection, chosen on ``outcomes`` (decoded with every threshold open): the
     confidence's curves by :func:`fit_weights` (one on every hypothesis, one on the
@@ -414,14 +438,15 @@ def tune_settings(
     ``max_chatter`` of the time and as a strict intent at most ``max_strict``: every
     candidate threshold of each group (the confidences seen) is tried, and the best
     feasible pair of the two groups' Pareto fronts (chatter accepted against commands
-    heard) wins. The word and unexplained gates are left open (the curve weighs them).
-    Returns the settings and their summary on ``outcomes``."""
-    fitted = fit_weights(outcomes, base, parse)
-    fitted = fit_weights(outcomes, fitted, parse, strict=True).model_copy(update={
-        "min_word_score": -1e9, "max_unexplained": 1.0,
-        "strict_min_word_score": -1e9, "strict_max_unexplained": 1.0,
+    heard) wins. ``base``'s gates (``max_unexplained``, ``max_outside``) are kept: only
+    what passes them is fitted and counted; the worst-word threshold is left open (the
+    curve weighs it). Returns the settings and their summary on ``outcomes``."""
+    fitted = fit_weights(outcomes, base, parse, features=features)
+    fitted = fit_weights(outcomes, fitted, parse, strict=True,
+                         features=features).model_copy(update={
+        "min_word_score": -1e9, "strict_min_word_score": -1e9,
     })
-    t = _table(outcomes, parse, base.strict_intents)
+    t = _table(outcomes, parse, base.strict_intents, Rejection(base))
     rule = Rejection(fitted)
     conf = np.array([rule.confidence(sc, strict=bool(st))
                      for sc, st in zip(t.scores, t.strict, strict=True)])

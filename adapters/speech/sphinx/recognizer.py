@@ -98,6 +98,7 @@ class Recognition:
             "phones": sc.phones,
             "english_ratio": _round(sc.english_ratio),
             "english_overlap": round(sc.english_overlap, 3),
+            "english_total": _round(sc.english_total),
             "english": " ".join(e.word for e in self.decoded.english
                                 if not is_filler(e.word)) if self.decoded else "",
             "words": [{"word": w, "score": r} for w, r in sc.word_scores],

@@ -30,14 +30,18 @@ path is tells how much the grammar had to force what was heard:
   words that were said, and a command with the command's own words (they are in its
   vocabulary), so chatter scores far under 0 and a command near it;
 * ``english_overlap``: the share of the grammar's words that the everyday-word search
-  also heard within their frames (give or take :data:`EDGE_FRAMES`).
+  also heard within their frames (give or take :data:`EDGE_FRAMES`);
+* ``english_total``: (grammar path − everyday-word path) per frame over the whole
+  utterance, silences included: speech the grammar calls silence counts here.
 
 The confidence is a logistic function of all of them: ``(phone_ratio − score_mid) /
 score_scale + Σ score_weights[name] · value`` (the weights are fitted on the tuning
 set, ``bench/asr.py --tune``; the strict intents have a curve of their own,
 ``strict_score_*``). An utterance is accepted when its words parse to an
-intent, the confidence reaches ``min_confidence``, the worst word ``min_word_score``
-and ``unexplained`` stays within ``max_unexplained``; the intents that change the
+intent, ``unexplained`` and ``outside`` stay within the gates ``max_unexplained`` and
+``max_outside`` (a right command leaves almost no loud speech around its words; a
+linear curve weighs a little of it like a lot), the confidence reaches
+``min_confidence`` and the worst word ``min_word_score``; the intents that change the
 lesson (``strict_intents``) have thresholds of their own.
 """
 
@@ -52,8 +56,7 @@ import numpy as np
 
 from adapters.speech.sphinx.automaton import is_filler
 from adapters.speech.sphinx.decoders import Decoded, Segment, base_word
-from adapters.speech.sphinx.settings import REJECTION_FEATURES as FEATURES
-from adapters.speech.sphinx.settings import SphinxSettings
+from adapters.speech.sphinx.settings import WEIGHABLE, SphinxSettings
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,7 @@ class Scores:
     phones: int = 0
     english_ratio: float = 0.0
     english_overlap: float = 0.0
+    english_total: float = 0.0
 
     @classmethod
     def empty(cls) -> Scores:
@@ -83,9 +87,9 @@ class Scores:
         return self.speech_frames / max(1, self.phones)
 
     def feature(self, name: str) -> float:
-        """The value of one of :data:`FEATURES`."""
-        if name not in FEATURES:
-            raise ValueError(f"unknown rejection feature {name!r}; expected one of {FEATURES}")
+        """The value of one of :data:`~adapters.speech.sphinx.settings.WEIGHABLE`."""
+        if name not in WEIGHABLE:
+            raise ValueError(f"unknown rejection feature {name!r}; expected one of {WEIGHABLE}")
         return float(getattr(self, name))
 
 
@@ -162,10 +166,11 @@ def score(decoded: Decoded, levels: Sequence[float], *, edge: int = EDGE_FRAMES,
     around = np.ones(frames, dtype=bool)
     around[max(0, lo - edge) : hi + edge] = False
     outside = float(np.sum(loud & around)) / n_loud
-    english_ratio, english_overlap = 0.0, 0.0
+    english_ratio, english_overlap, english_total = 0.0, 0.0, 0.0
     if decoded.english:
         english = _per_frame(decoded.english, frames)
         english_ratio = float(path[lo:hi].sum() - english[lo:hi].sum()) / n
+        english_total = float(path.sum() - english.sum()) / frames
         heard = {base_word(e.word) for e in decoded.english
                  if not is_filler(e.word) and e.end >= lo - edge and e.start < hi + edge}
         english_overlap = sum(base_word(w.word) in heard for w in spoken) / len(spoken)
@@ -176,7 +181,7 @@ def score(decoded: Decoded, levels: Sequence[float], *, edge: int = EDGE_FRAMES,
     else:
         phones = 0
     return Scores(n, ratio, worst, unexplained, word_scores, outside, phones,
-                  english_ratio, english_overlap)
+                  english_ratio, english_overlap, english_total)
 
 
 @dataclass(frozen=True)
@@ -210,6 +215,19 @@ class Rejection:
         z += sum(w * scores.feature(name) for name, w in weights.items())
         return 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))
 
+    def gated(self, scores: Scores, *, strict: bool) -> str | None:
+        """Why ``scores`` fail a gate (``max_unexplained``, ``max_outside``; the
+        ``strict_`` ones with ``strict``), or None."""
+        s = self.settings
+        max_unexp = s.strict_max_unexplained if strict else s.max_unexplained
+        max_out = s.strict_max_outside if strict else s.max_outside
+        kind = "strict " if strict else ""
+        if scores.unexplained > max_unexp:
+            return f"unexplained {scores.unexplained:.2f} > {kind}{max_unexp:g}"
+        if scores.outside > max_out:
+            return f"outside {scores.outside:.2f} > {kind}{max_out:g}"
+        return None
+
     def decide(self, text: str, intent: str | None, scores: Scores) -> Decision:
         s = self.settings
         strict = intent in s.strict_intents
@@ -218,16 +236,15 @@ class Rejection:
             return Decision(False, conf, "no words")
         if intent is None:
             return Decision(False, conf, f"{text!r} is no command")
+        gate = self.gated(scores, strict=strict)
+        if gate is not None:
+            return Decision(False, conf, gate)
         min_conf = s.strict_min_confidence if strict else s.min_confidence
         min_word = s.strict_min_word_score if strict else s.min_word_score
-        max_unexp = s.strict_max_unexplained if strict else s.max_unexplained
         kind = "strict " if strict else ""
         if conf < min_conf:
             return Decision(False, conf, f"confidence {conf:.2f} < {kind}{min_conf:g}")
         if scores.worst_word < min_word:
             return Decision(False, conf, f"worst word {scores.worst_word:.1f} < "
                                          f"{kind}{min_word:g}")
-        if scores.unexplained > max_unexp:
-            return Decision(False, conf, f"unexplained {scores.unexplained:.2f} > "
-                                         f"{kind}{max_unexp:g}")
         return Decision(True, conf, "accepted")

@@ -15,7 +15,11 @@ DEFAULT_PRONUNCIATIONS: Final[dict[str, str]] = {
 #: The scores besides the path ratio that the confidence may weigh (``score_weights``;
 #: see :mod:`adapters.speech.sphinx.rejection`).
 REJECTION_FEATURES: Final = ("worst_word", "unexplained", "outside", "phones",
-                              "frames_per_phone", "english_ratio", "english_overlap")
+                              "frames_per_phone", "english_ratio", "english_overlap",
+                              "english_total")
+#: What ``score_weights`` may name: those, and the path ratio itself (a fitted curve
+#: whose ratio coefficient is negative is written with it, ``asr_eval.fit_weights``).
+WEIGHABLE: Final = ("phone_ratio", *REJECTION_FEATURES)
 
 #: Intents that change what the robot does in the middle of a lesson: held to the
 #: stricter thresholds (``strict_*``), as hard to fire by accident as ``freeze``.
@@ -38,19 +42,20 @@ class SphinxSettings(BaseModel):
     # rejection ---------------------------------------------------------------------
     # the confidence's curve and thresholds are chosen on the tuning part of the chatter
     # corpus by ``bench/asr.py --tune`` (docs/speech.md)
-    min_confidence: float = Field(default=0.887422, ge=0.0, le=1.0)
+    min_confidence: float = Field(default=0.823756, ge=0.0, le=1.0)
     score_mid: float = Field(
-        default=-35.398,
+        default=-75.793,
         description="acoustic log-likelihood ratio per speech frame, command grammar against "
         "the free phone loop, that means confidence 0.5 (with the other scores at 0)",
     )
-    score_scale: float = Field(default=7.2529, gt=0.0, description="score units per logit")
+    score_scale: float = Field(default=13.9028, gt=0.0, description="score units per logit")
     score_weights: dict[str, float] = Field(
-        default_factory=lambda: {"worst_word": 0.0576, "unexplained": -3.60728,
-                                 "outside": -8.04283, "phones": 0.17471,
-                                 "frames_per_phone": -0.07517},
+        default_factory=lambda: {"worst_word": 0.06202, "phones": 0.15262,
+                                 "frames_per_phone": -0.1001, "english_ratio": 0.01403,
+                                 "english_overlap": 1.70028, "english_total": 0.12097},
         description="logits per unit of the other scores (worst_word, unexplained, outside, "
-        "phones, frames_per_phone) added to the confidence's (adapters/speech/sphinx/rejection.py)",
+        "phones, frames_per_phone, english_ratio, english_overlap, english_total; "
+        "phone_ratio itself) added to the confidence's (adapters/speech/sphinx/rejection.py)",
     )
     min_word_score: float = Field(
         default=-1e9,
@@ -59,24 +64,30 @@ class SphinxSettings(BaseModel):
         "confidence weighs it already",
     )
     max_unexplained: float = Field(
-        default=1.0, ge=0.0, le=1.0,
+        default=0.02, ge=0.0, le=1.0,
         description="largest share of the loud speech explained as silence or noise after "
-        "the first word (the confidence weighs it already)",
+        "the first word (a gate before the confidence)",
+    )
+    max_outside: float = Field(
+        default=0.02, ge=0.0, le=1.0,
+        description="largest share of the loud speech before the first word or after the "
+        "last (speech the grammar left out; a gate before the confidence)",
     )
     strict_intents: tuple[str, ...] = Field(
         default=STRICT_INTENTS,
         description="intents held to the strict_* thresholds (they change the lesson)",
     )
-    strict_min_confidence: float = Field(default=0.893719, ge=0.0, le=1.0)
+    strict_min_confidence: float = Field(default=0.881468, ge=0.0, le=1.0)
     strict_score_mid: float | None = Field(
-        default=-37.058, description="the strict intents' own confidence curve (None: score_mid)")
-    strict_score_scale: float | None = Field(default=13.1042, gt=0.0)
+        default=-140.408, description="the strict intents' own confidence curve (None: score_mid)")
+    strict_score_scale: float | None = Field(default=46.435, gt=0.0)
     strict_score_weights: dict[str, float] | None = Field(
-        default_factory=lambda: {"worst_word": 0.07099, "unexplained": -3.48654,
-                                 "outside": -6.64897, "phones": 0.3182,
-                                 "frames_per_phone": -0.04382})
+        default_factory=lambda: {"worst_word": 0.06684, "phones": 0.22455,
+                                 "frames_per_phone": -0.07647, "english_ratio": 0.03421,
+                                 "english_overlap": 1.78176, "english_total": 0.07166})
     strict_min_word_score: float = Field(default=-1e9)
-    strict_max_unexplained: float = Field(default=1.0, ge=0.0, le=1.0)
+    strict_max_unexplained: float = Field(default=0.02, ge=0.0, le=1.0)
+    strict_max_outside: float = Field(default=0.02, ge=0.0, le=1.0)
     word_search: int = Field(
         default=1000, ge=0, le=200000,
         description="a third search over everyday English: the general language model "
@@ -151,8 +162,8 @@ class SphinxSettings(BaseModel):
     @field_validator("score_weights", "strict_score_weights")
     @classmethod
     def _known_features(cls, v: dict[str, float] | None) -> dict[str, float] | None:
-        unknown = sorted(set(v or {}) - set(REJECTION_FEATURES))
+        unknown = sorted(set(v or {}) - set(WEIGHABLE))
         if unknown:
             raise ValueError(f"unknown score_weights {unknown}; expected some of "
-                             f"{', '.join(REJECTION_FEATURES)}")
+                             f"{', '.join(WEIGHABLE)}")
         return v
