@@ -306,10 +306,18 @@ class Searches:
             for d in self._all():
                 d.process_raw(pcm, False, False)
 
-    def partial(self) -> list[str]:
-        """The grammar's best words so far (fillers included)."""
+    def partial(self, before: int | None = None) -> list[str]:
+        """The grammar's best words so far (fillers included); with ``before``, only
+        the words that began before that frame of the utterance (the best path of the
+        moment may already be matching the silence after speech to the next word of a
+        longer command: "let's play" + "the")."""
         hyp = self._grammar.hyp()
-        return hyp.hypstr.split() if hyp is not None else []
+        if hyp is None:
+            return []
+        if before is None:
+            return hyp.hypstr.split()
+        return [s.word for s in _segments(self._logmath, self._grammar)
+                if s.start < before]
 
     def end(self) -> Decoded:
         for d in self._all():

@@ -311,7 +311,16 @@ class CommandRecognizer:
             if self._audio:
                 searches.process(bytes(self._audio))
                 self._audio = bytearray()
-            return searches.state.status(searches.partial())
+            status = searches.state.status(searches.partial())
+            if status in (GrammarState.PARTIAL, GrammarState.NONE):
+                # the best path of the moment may be matching the silence after the
+                # speech to the next word of a longer command: judge the words that
+                # began while there was speech
+                ep = self._ep
+                spoken = searches.partial(before=round((ep.speech_end - ep.first)
+                                                       / FRAME_SAMPLES))
+                status = searches.state.status(spoken)
+            return status
         # batch: decode what there is, once per silence threshold reached since the
         # last speech frame
         due = 2 if self._ep.quiet_for(self.settings.prefix_silence_s) else 1
