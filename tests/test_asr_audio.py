@@ -1,11 +1,14 @@
 """Speech recognition on real audio: espeak-ng voices, babble, the pocketsphinx path.
 
 A CI subset of what ``bench/asr.py`` measures (see :mod:`adapters.speech.asr_eval`):
-one phrase per intent spoken by two held-out voices in quiet and in babble at 20 dB
-SNR, with 0.5 s of leading silence and with none, and a dozen held-out chatter
-sentences. The assertions are floors that hold with margin on this machine's
-espeak-ng/pocketsphinx (the report is printed with ``-s``), not the targets:
-the benchmark measures those on the whole corpus.
+one phrase per intent in quiet and in babble at 20 dB SNR, with 0.5 s of leading
+silence and with none, and a dozen held-out chatter sentences (both voices, in quiet
+and in babble); each command phrase is spoken by one of two held-out voices in quiet
+and by the other in babble (the voices take turns phrase by phrase), so both voices
+meet every condition. The assertions are
+floors that hold with margin on this machine's espeak-ng/pocketsphinx (the report is
+printed with ``-s``), not the targets: the benchmark measures those on the whole
+corpus.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import os
 import queue
 import subprocess
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +30,7 @@ from adapters.messages import SUFFIX_HEARD, SUFFIX_SPEAKING, Speaking, Utterance
 from adapters.speech import asr_eval as ev
 from adapters.speech import synthetic as syn
 from adapters.speech.sphinx import CommandRecognizer, SphinxSettings, SphinxSpeechIn
+from adapters.speech.sphinx.rejection import Rejection
 from fsm import commands
 from tests.conftest import REPO
 
@@ -57,9 +62,9 @@ STRICT = SphinxSettings().strict_intents
 #: the tests below measure; these tests are about what happens to a command once heard.
 LENIENT: dict[str, object] = {
            "min_confidence": 0.5, "score_mid": -30.0, "score_scale": 3.0, "score_weights": {},
-           "min_word_score": -60.0, "max_unexplained": 0.35,
+           "min_word_score": -60.0, "max_unexplained": 0.35, "max_outside": 1.0,
            "strict_min_confidence": 0.5, "strict_min_word_score": -60.0,
-           "strict_max_unexplained": 0.35}
+           "strict_max_unexplained": 0.35, "strict_max_outside": 1.0}
 LENIENT_SET = [arg for k, v in LENIENT.items() for arg in ("--set", f"speech_in.{k}={v}")]
 
 
@@ -90,16 +95,33 @@ def noises() -> ev.Noises:
     return ev.Noises([t for t, _ in ev.read_corpus(CORPUS / "babble.txt")], seed=5)
 
 
+def turns(items: Sequence[ev.Item], conditions: list[tuple[str, float]], noises: ev.Noises,
+          seed: int, first: int = 0) -> list[ev.Clip]:
+    """The clips of ``items`` in ``conditions``, the voices taking turns item by item
+    (the ``first``-th voice says the first item)."""
+    clips: list[ev.Clip] = []
+    for k, voice in enumerate(VOICES):
+        mine = items[(k - first) % len(VOICES) :: len(VOICES)]
+        clips += ev.make_clips(mine, [voice], conditions, noises, seed=seed + k)
+    return clips
+
+
 @pytest.fixture(scope="session")
-def outcomes(noises: ev.Noises) -> dict[str, list[ev.Outcome]]:
-    rec = recognizer()
+def default_recognizer() -> CommandRecognizer:
+    return recognizer()
+
+
+@pytest.fixture(scope="session")
+def outcomes(noises: ev.Noises, default_recognizer: CommandRecognizer,
+             ) -> dict[str, list[ev.Outcome]]:
     cmds = ev.command_items(commands.PHRASES["en"], per_intent=1)
-    chatter = [(t, None, None) for t, _ in ev.read_corpus(CORPUS / "heldout.txt")[::16]]
+    chatter: list[ev.Item] = [
+        (t, None, None) for t, _ in ev.read_corpus(CORPUS / "heldout.txt")[::16]]
     out: dict[str, list[ev.Outcome]] = {}
-    for cond in ("quiet", "babble20"):
-        conds = [(cond, 0.5), (cond, 0.0)]
-        out[cond] = list(ev.decode(rec, ev.make_clips(cmds, VOICES, conds, noises, seed=1)))
-    out["chatter"] = list(ev.decode(rec, ev.make_clips(
+    for first, cond in enumerate(("quiet", "babble20")):
+        clips = turns(cmds, [(cond, 0.5), (cond, 0.0)], noises, seed=1, first=first)
+        out[cond] = list(ev.decode(default_recognizer, clips))
+    out["chatter"] = list(ev.decode(default_recognizer, ev.make_clips(
         chatter, VOICES, ev.CHATTER_CONDITIONS, noises, seed=2)))
     return out
 
@@ -121,7 +143,8 @@ def test_commands_in_quiet_are_heard_with_and_without_leading_silence(
     for lead in (0.5, 0.0):
         s = ev.summarise([o for o in outcomes["quiet"] if o.clip.lead_s == lead], STRICT)
         print(f"\nASR quiet lead {lead}", report("", s))
-        assert s.commands == len(ev.command_items(commands.PHRASES["en"], 1)) * len(VOICES)
+        assert s.commands == len(ev.command_items(commands.PHRASES["en"], 1))
+        assert {o.clip.voice for o in outcomes["quiet"]} == set(VOICES)
         assert s.correct >= 0.4 * s.commands, report(f"quiet, lead {lead} s", s)
         assert s.wrong <= 2, report(f"quiet, lead {lead} s", s)
 
@@ -158,18 +181,22 @@ def test_synthetic_speech_starts_at_the_first_sample_at_the_asked_snr(
         syn.speak("  ", VOICES[0])
 
 
-def test_the_grammar_alone_would_force_a_match(noises: ev.Noises) -> None:
-    """The failure the rejection exists for: without it, chatter becomes a command."""
+def test_the_grammar_alone_would_force_a_match(
+    noises: ev.Noises, default_recognizer: CommandRecognizer,
+) -> None:
+    """The failure the rejection exists for: without it, chatter becomes a command.
+    (The thresholds change no boundary and no hypothesis: the same decodes, judged
+    with every threshold open.)"""
     clips = list(ev.make_clips([("what a lovely day today", None, None)], ev.TUNE_VOICES,
                                [("babble20", 0.5)], noises, seed=3))
-    loose = recognizer(SphinxSettings(
+    decoded = list(ev.decode(default_recognizer, clips))
+    loose = Rejection(SphinxSettings(
         min_confidence=0.0, score_mid=-1e6, min_word_score=-1e12, max_unexplained=1.0,
-        strict_min_confidence=0.0,
+        max_outside=1.0, strict_max_outside=1.0,
+        strict_min_confidence=0.0, strict_score_mid=-1e6,
         strict_min_word_score=-1e12, strict_max_unexplained=1.0))
-    forced = [r for o in ev.decode(loose, clips) for r in o.results if r.accepted]
-    assert forced  # a grammar always finds something
-    strict = recognizer()
-    assert not [r for o in ev.decode(strict, clips) for r in o.results if r.accepted]
+    assert [a for o in decoded for a in o.accepted(loose, parse)]  # always something
+    assert not [a for o in decoded for a in o.accepted()]
 
 
 def test_keyword_list_grammar_when_no_jsgf_is_given() -> None:

@@ -315,7 +315,7 @@ class Searches:
         if hyp is None:
             return []
         if before is None:
-            return hyp.hypstr.split()
+            return [str(w) for w in hyp.hypstr.split()]
         return [s.word for s in _segments(self._logmath, self._grammar)
                 if s.start < before]
 
