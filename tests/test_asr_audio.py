@@ -305,7 +305,8 @@ def test_naomi_listen_prints_one_json_line_and_explains(tmp_path: Path) -> None:
     explain = got["explain"]
     assert explain and all(not e["accepted"] for e in explain)
     assert {"hypothesis", "reason", "phone_ratio", "worst_word", "unexplained",
-            "outside", "phones", "words"} <= set(explain[0])
+            "outside", "phones", "words", "english_ratio", "english_overlap",
+            "english_total", "english"} <= set(explain[0])
     assert explain[0]["reason"] != "accepted"
 
 

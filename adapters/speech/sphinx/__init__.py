@@ -5,7 +5,8 @@
 energy endpointer, each utterance is decoded, while it is spoken, against the command
 grammar handed over by the application (:attr:`AdapterContext.grammar_jsgf`, generated
 from ``fsm/commands.py``; if it is empty, a grammar is built from the keyword list
-:attr:`AdapterContext.grammar_phrases`), and out-of-grammar speech is rejected.
+:attr:`AdapterContext.grammar_phrases`), and out-of-grammar speech is rejected
+(scored against a free phone loop and a search over everyday English words).
 Recognised commands are published as ``Utterance(text, lang, confidence,
 source="pocketsphinx")`` on ``speech/heard``.
 
