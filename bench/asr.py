@@ -107,8 +107,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     defaults = SphinxSettings()
     open_settings = defaults.model_copy(update={
         "min_confidence": 0.0, "score_mid": -1e6, "min_word_score": -1e12,
-        "max_unexplained": 1.0, "strict_min_confidence": 0.0,
+        "max_unexplained": 1.0, "max_outside": 1.0, "strict_min_confidence": 0.0,
         "strict_min_word_score": -1e12, "strict_max_unexplained": 1.0,
+        "strict_max_outside": 1.0, "strict_score_mid": -1e6,
     })
     caches = [Path(c) for c in args.cache.split(",")] if args.cache else []
     cache = caches[0] if len(caches) == 1 else None
@@ -138,9 +139,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 pickle.dump(light, fout)
     strict = defaults.strict_intents
     chosen = defaults
-    if args.tune:
-        tunable = [o for o in outcomes if o.clip.intent is None
-                   or (o.clip.condition, o.clip.lead_s) in ev.COMMAND_CONDITIONS]
+    tunable = [o for o in outcomes if o.clip.intent is None
+               or (o.clip.condition, o.clip.lead_s) in ev.COMMAND_CONDITIONS]
+    if args.tune and len({o.clip.intent is None for o in tunable}) < 2:
+        picked = "nothing (choosing needs commands and chatter: read all parts' caches)"
+    elif args.tune:
         chosen, _ = ev.tune_settings(tunable, defaults, parse)
         picked = ", ".join(f"{n}={_value(getattr(chosen, n))}" for n in ev.TUNED)
     rule, grammar_alone = Rejection(chosen), Rejection(open_settings)

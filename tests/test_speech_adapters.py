@@ -13,6 +13,7 @@ import threading
 import time
 import wave
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -483,7 +484,7 @@ def test_rejection_rule_names_the_threshold_that_failed() -> None:
                        min_word_score=-50.0, max_unexplained=0.3, strict_min_confidence=0.9,
                        strict_score_mid=None, strict_score_scale=None,
                        strict_score_weights=None, strict_min_word_score=-30.0,
-                       strict_max_unexplained=0.1)
+                       strict_max_unexplained=0.1, max_outside=0.3, strict_max_outside=0.1)
     rule = Rejection(s)
     good = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.0)
     assert rule.confidence(good) == pytest.approx(1 / (1 + np.exp(-5.0)))
@@ -501,6 +502,10 @@ def test_rejection_rule_names_the_threshold_that_failed() -> None:
     hidden = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.2)
     assert rule.decide("show me wave", "show", hidden).accepted
     assert "unexplained" in rule.decide("yes", "yes", hidden).reason
+    around = Scores(100, phone_ratio=-10.0, worst_word=-20.0, unexplained=0.0, outside=0.2)
+    assert rule.decide("show me wave", "show", around).accepted
+    assert "outside 0.20 > strict 0.1" in rule.decide("yes", "yes", around).reason
+    assert "outside" in rule.decide("show me wave", "show", replace(around, outside=0.5)).reason
     assert rule.confidence(Scores.empty()) == 0.0
 
 
@@ -528,6 +533,54 @@ def test_unexplained_counts_loud_silence_but_not_a_words_own_edges() -> None:
     # out-of-grammar speech after the command: a loud second called silence
     hidden = [quiet] * 20 + [loud] * 140
     assert score(decoded(len(hidden) - 1), hidden).unexplained > 0.6
+
+
+def test_english_scores_compare_the_grammar_with_the_everyday_word_search() -> None:
+    """Chatter forced onto "freeze" while the everyday-word search heard other words
+    explaining the same frames far better; a command it heard as the same word."""
+    from adapters.speech.sphinx.decoders import Decoded, Segment
+    from adapters.speech.sphinx.rejection import score
+
+    words = (Segment("<sil>", 0, 19, -100.0), Segment("freeze", 20, 59, -1200.0),
+             Segment("<sil>", 60, 79, -100.0))
+    phones = (Segment("SIL", 0, 19, -100.0), Segment("F", 20, 59, -600.0),
+              Segment("SIL", 60, 79, -100.0))
+    levels = [10.0] * 20 + [70.0] * 40 + [10.0] * 20
+    chatter = (Segment("<s>", 0, 19, -100.0), Segment("ice", 20, 39, -200.0),
+               Segment("cream", 40, 59, -200.0), Segment("</s>", 60, 79, -100.0))
+    heard = (Segment("<s>", 0, 19, -100.0), Segment("freeze(2)", 21, 58, -1100.0),
+             Segment("<sil>", 59, 79, -150.0))
+    forced = score(Decoded("freeze", words, phones, 80, (5, 0, 0), chatter), levels)
+    right = score(Decoded("freeze", words, phones, 80, (5, 0, 0), heard), levels)
+    assert forced.english_ratio == pytest.approx((-1200.0 + 400.0) / 40)
+    assert forced.english_overlap == 0.0
+    assert right.english_overlap == 1.0 and right.english_ratio > forced.english_ratio
+    off = score(Decoded("freeze", words, phones, 80, (5, 0, 0)), levels)  # word_search 0
+    assert (off.english_ratio, off.english_overlap) == (0.0, 0.0)
+    assert off.phone_ratio == forced.phone_ratio
+
+
+@pytest.mark.skipif(not HAVE_SPHINX, reason="pocketsphinx is not installed")
+def test_everyday_word_search_vocabulary_and_bad_language_model(tmp_path: Path) -> None:
+    from adapters.speech.sphinx import CommandRecognizer
+    from adapters.speech.sphinx.decoders import (
+        default_dictionary,
+        default_lm,
+        english_words,
+        frequent_words,
+    )
+
+    common = frequent_words(default_lm(), default_dictionary(), 50)
+    assert len(common) == 50 and common[0] == "the" and {"and", "you"} <= set(common)
+    # the shipped list is the same ranking (read, not computed, at start-up)
+    assert english_words(default_lm(), default_dictionary(), 50) == common
+    bad = tmp_path / "model.lm"
+    bad.write_text("not a language model\n")
+    with pytest.raises(FatalAdapterError, match="general_lm"):
+        CommandRecognizer(SphinxSettings(general_lm=str(bad)), jsgf=commands.jsgf()).setup()
+    with pytest.raises(FatalAdapterError, match="general_lm"):
+        CommandRecognizer(SphinxSettings(general_lm=str(tmp_path / "none.lm")),
+                          jsgf=commands.jsgf()).setup()
 
 
 def test_sphinx_adapter_has_the_app_grammar_from_the_context() -> None:
@@ -569,8 +622,10 @@ def test_rejection_curve_is_fitted_and_thresholds_tuned_per_group_under_the_limi
         + [outcome(None, "", -math.inf) for _ in range(340)]
     )
     # limits: chatter as a command 2 of 421 (0.5 %), as a strict intent 1 (0.25 %)
-    chosen, s = ev.tune_settings(outcomes, SphinxSettings(), parse)
+    open_gates = SphinxSettings(max_outside=1.0, strict_max_outside=1.0)
+    chosen, s = ev.tune_settings(outcomes, open_gates, parse, features=("outside", "phones"))
     assert chosen.score_scale > 0 and chosen.score_weights["outside"] < 0
+    assert (chosen.max_outside, chosen.strict_max_outside) == (1.0, 1.0)  # kept
     assert s.chatter_accepted <= 2 and s.chatter_strict <= 1
     assert s.correct >= 30, s.missed
     rule = Rejection(chosen)
@@ -579,6 +634,13 @@ def test_rejection_curve_is_fitted_and_thresholds_tuned_per_group_under_the_limi
                                                   phones=4)).accepted
     assert not rule.decide("show me wave", "show", Scores(90, -30.0, -30.0, 0.0, outside=0.4,
                                                           phones=9)).accepted
+    # with the gates, the chatter that leaves speech around its words is out before
+    # the fit: only the clear "stop" is left to the curve, and every command is heard
+    gated, g = ev.tune_settings(outcomes, SphinxSettings(max_outside=0.1,
+                                                         strict_max_outside=0.1), parse)
+    assert g.chatter_accepted <= 1 and g.correct >= 39, g.missed
+    assert not Rejection(gated).decide("stop", "stop", Scores(40, -6.0, -6.0, 0.0,
+                                                              outside=0.3, phones=4)).accepted
     with pytest.raises(ValueError, match="right commands and chatter"):
         ev.tune_settings([outcome("stop", "stop", -8.0)] * 3, SphinxSettings(), parse)
 

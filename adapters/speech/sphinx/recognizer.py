@@ -96,6 +96,11 @@ class Recognition:
             "unexplained": round(sc.unexplained, 3),
             "outside": round(sc.outside, 3),
             "phones": sc.phones,
+            "english_ratio": _round(sc.english_ratio),
+            "english_overlap": round(sc.english_overlap, 3),
+            "english_total": _round(sc.english_total),
+            "english": " ".join(e.word for e in self.decoded.english
+                                if not is_filler(e.word)) if self.decoded else "",
             "words": [{"word": w, "score": r} for w, r in sc.word_scores],
             "speech_s": [round(self.start_s, 3), round(self.end_s, 3)],
             "decided_s": round(self.decided_s, 3),
@@ -306,7 +311,16 @@ class CommandRecognizer:
             if self._audio:
                 searches.process(bytes(self._audio))
                 self._audio = bytearray()
-            return searches.state.status(searches.partial())
+            status = searches.state.status(searches.partial())
+            if status in (GrammarState.PARTIAL, GrammarState.NONE):
+                # the best path of the moment may be matching the silence after the
+                # speech to the next word of a longer command: judge the words that
+                # began while there was speech
+                ep = self._ep
+                spoken = searches.partial(before=round((ep.speech_end - ep.first)
+                                                       / FRAME_SAMPLES))
+                status = searches.state.status(spoken)
+            return status
         # batch: decode what there is, once per silence threshold reached since the
         # last speech frame
         due = 2 if self._ep.quiet_for(self.settings.prefix_silence_s) else 1
