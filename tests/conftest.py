@@ -9,6 +9,14 @@ from pathlib import Path
 
 import pytest
 
+#: One BLAS/OpenMP thread in the test process and in every process it starts (the
+#: variables are inherited): the tests' matrices are small, and on a shared 2-core
+#: machine two threads that spin while the other core is busy made fits 2-10x slower
+#: (a PCA of the Kinder-Gator curve: 0.1 s on one thread, up to 1.6 s on two). Set
+#: before numpy/scipy load their BLAS; a value already in the environment is kept.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 REPO = Path(__file__).resolve().parent.parent
 
 
