@@ -406,7 +406,10 @@ def test_daemon_restarts_on_learned_movements_of_one_demo(tmp_path: Path) -> Non
     cfg = write_config(
         tmp_path, port, store={"path": str(store_path)},
         skeleton={"adapter": "synthetic", "behaviour": "free"},
-        fsm={"time_scale": SCALE, "timeouts": {"listen": 240.0, "learn": 400.0}},
+        # no robot plays the learned movement back: ``reproduce`` ends on its timeout
+        # (60 s by default, 15 s here at SCALE), shortened to 2 s
+        fsm={"time_scale": SCALE,
+             "timeouts": {"listen": 240.0, "learn": 400.0, "reproduce": 8.0}},
     )
     with daemon(cfg, timeout=120) as d, _client(port) as c:
         c.wait_ready(WAIT)
