@@ -7,6 +7,9 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 EXTRAS := sim,naoqi,asr,plot,camera,web,dev
 PYTEST_ARGS ?=
+# make test's pytest worker processes (pytest-xdist; each test file stays on one worker,
+# so a module's deployment starts once). JOBS=0 runs the tests in one process.
+JOBS ?= 2
 
 .PHONY: run test test-slow lint demo bench system-deps constraints clean
 
@@ -70,7 +73,7 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 test: $(STAMP) system-deps lint
-	$(BIN)/python -m pytest $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -n $(JOBS) --dist loadfile $(PYTEST_ARGS)
 
 test-slow: $(STAMP) system-deps
 	$(BIN)/python -m pytest -m slow $(PYTEST_ARGS)

@@ -6,6 +6,7 @@ import os
 import socket
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -74,6 +75,24 @@ def _transitions_are_in_the_table() -> Iterator[None]:
     if missing:
         pytest.fail(f"state changes not in fsm.table.TRANSITIONS (previous, trigger, state): "
                     f"{missing}", pytrace=False)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """In a pytest-xdist worker: hand the transitions it saw to the controller."""
+    workeroutput = getattr(session.config, "workeroutput", None)
+    if workeroutput is not None:
+        from tests import transitions_seen
+
+        workeroutput["transitions_seen"] = [list(c) for c in sorted(transitions_seen.SEEN)]
+
+
+@pytest.hookimpl(optionalhook=True)  # a pytest-xdist hook: absent without the plugin
+def pytest_testnodedown(node: Any, error: object) -> None:
+    """In the pytest-xdist controller: what a finished worker saw counts for the summary."""
+    from tests import transitions_seen
+
+    seen = getattr(node, "workeroutput", {}).get("transitions_seen", [])
+    transitions_seen.SEEN.update((str(a), str(b), str(c)) for a, b, c in seen)
 
 
 def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:

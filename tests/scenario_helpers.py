@@ -17,6 +17,7 @@ because a separate simulator process has no other door for an outside force.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import hashlib
 import json
 import math
@@ -571,35 +572,48 @@ def library_template(workdir: Path, persistent: Path | None = None) -> Path:
     Built with naomi's own code (``MovementLibrary.setup()`` on an empty store) in
     ``workdir``; the classifier cache lives under ``persistent`` when given (e.g. the
     pytest cache, keyed by a hash of the code that makes it), so that a second session
-    on the same checkout does not retrain either."""
+    on the same checkout does not retrain either. Processes sharing ``persistent``
+    (pytest-xdist's workers) take turns under a file lock: the first one trains and
+    stores the classifier, the others wait and start from its copy."""
     with _TEMPLATE_LOCK:
         if "dir" in _TEMPLATE:
             return _TEMPLATE["dir"]
-        from app.config import config_from_dict
-        from app.library import MovementLibrary
-        from app.store import Store
-
-        root = workdir / "library-template"
-        root.mkdir(parents=True, exist_ok=True)
-        cache = root / "cache"
-        if persistent is not None:
-            keep = persistent / _source_key()
-            keep.mkdir(parents=True, exist_ok=True)
-            if cache.exists() or cache.is_symlink():
-                cache.unlink() if cache.is_symlink() else shutil.rmtree(cache)
-            shutil.copytree(keep, cache)
-        cfg = config_from_dict({
-            "store": {"path": str(root / "naomi.db")},
-            "library": {"builtin": True, "cache": str(cache)},
-        })
-        with Store(root / "naomi.db") as store:
-            MovementLibrary(cfg, store).setup()
-        if persistent is not None:
-            keep = persistent / _source_key()
-            shutil.rmtree(keep, ignore_errors=True)
-            shutil.copytree(cache, keep)
+        if persistent is None:
+            root = _build_template(workdir, None)
+        else:
+            persistent.mkdir(parents=True, exist_ok=True)
+            with open(persistent / f"{_source_key()}.lock", "w") as lock:
+                fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file is closed
+                root = _build_template(workdir, persistent / _source_key())
         _TEMPLATE["dir"] = root
         return root
+
+
+def _build_template(workdir: Path, keep: Path | None) -> Path:
+    """:func:`library_template`'s work in ``workdir``, starting from (and then storing)
+    the classifier cache in ``keep`` when given."""
+    from app.config import config_from_dict
+    from app.library import MovementLibrary
+    from app.store import Store
+
+    root = workdir / "library-template"
+    root.mkdir(parents=True, exist_ok=True)
+    cache = root / "cache"
+    if keep is not None:
+        keep.mkdir(parents=True, exist_ok=True)
+        if cache.exists() or cache.is_symlink():
+            cache.unlink() if cache.is_symlink() else shutil.rmtree(cache)
+        shutil.copytree(keep, cache)
+    cfg = config_from_dict({
+        "store": {"path": str(root / "naomi.db")},
+        "library": {"builtin": True, "cache": str(cache)},
+    })
+    with Store(root / "naomi.db") as store:
+        MovementLibrary(cfg, store).setup()
+    if keep is not None:
+        shutil.rmtree(keep, ignore_errors=True)
+        shutil.copytree(cache, keep)
+    return root
 
 
 def copy_library(template: Path, dest: Path) -> tuple[Path, Path]:
