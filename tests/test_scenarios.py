@@ -604,11 +604,13 @@ def asking(d: Deployment) -> Iterator[AskingLibrary]:
 
 
 def wave_and_ask(d: Deployment) -> dict[str, int]:
+    """Wave for 10 s and ask 2 s into it: the 5 s window holds only the wave, even when
+    the daemon handles the frames a little late on a loaded machine."""
     c, child = d.client, d.child
     m = c.mark()
     child.perform("goodbye", 10.0, settle=False)
     t0 = now()
-    wait_until("the wave under way", lambda: now() > t0 + child.wall(0.8), WAIT)
+    wait_until("the wave under way", lambda: now() > t0 + child.wall(2.0), WAIT)
     c.say("do you know this movement?")
     return m
 
