@@ -7,9 +7,10 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 EXTRAS := sim,naoqi,asr,plot,camera,web,dev
 PYTEST_ARGS ?=
-# make test's pytest worker processes (pytest-xdist; each test file stays on one worker,
-# so a module's deployment starts once). JOBS=0 runs the tests in one process.
-JOBS ?= 2
+# pytest worker processes of make test (pytest-xdist; a test file stays on one worker, so
+# a module's deployment starts once). 0: one process, the default until the real-time
+# tests pass under two workers (docs/DEVELOPING.md, "Tests"); make test JOBS=2 is faster.
+JOBS ?= 0
 
 .PHONY: run test test-slow lint demo bench system-deps constraints clean
 
