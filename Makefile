@@ -7,6 +7,10 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 EXTRAS := sim,naoqi,asr,plot,camera,web,dev
 PYTEST_ARGS ?=
+# pytest worker processes of make test (pytest-xdist; a test file stays on one worker, so
+# a module's deployment starts once). 0: one process, the default until the real-time
+# tests pass under two workers (docs/DEVELOPING.md, "Tests"); make test JOBS=2 is faster.
+JOBS ?= 0
 
 .PHONY: run test test-slow lint demo bench system-deps constraints clean
 
@@ -70,7 +74,7 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 test: $(STAMP) system-deps lint
-	$(BIN)/python -m pytest $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -n $(JOBS) --dist loadfile $(PYTEST_ARGS)
 
 test-slow: $(STAMP) system-deps
 	$(BIN)/python -m pytest -m slow $(PYTEST_ARGS)
