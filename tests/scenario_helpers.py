@@ -552,7 +552,8 @@ def _source_key() -> str:
     h = hashlib.sha256()
     files = [REPO / rel for rel in ("app/library.py", "models/features.py",
              "models/recognize.py", "models/dbmm.py", "models/generalize.py",
-             "models/augment.py", "models/body.py", "app/recognition.py")]
+             "models/augment.py", "models/body.py", "app/recognition.py",
+             "models/gaps.py", "app/classifier_cache.py", "app/config.py")]
     files += sorted((REPO / "models" / "human").glob("*.py"))
     files += sorted((REPO / "models" / "recognition").glob("*.py"))
     for p in files:
