@@ -32,8 +32,14 @@ command and 0.25 % as a strict intent (half the targets): that is how the defaul
 Targets (held-out): chatter as a command ≤ 1 %, as a strict intent ≤ 0.5 %; commands
 right ≥ 95 % with and without leading silence; latency p95 < 250 ms. Prints one line.
 
+``--settings JSON`` decodes and judges with :class:`SphinxSettings` fields changed
+(e.g. ``'{"cmn": "batch"}'``, ``'{"decoder_options": {"warp_params": "1.1"}}'``: how
+front-end options were measured, docs/speech.md); ``--detail`` also prints, per voice,
+how the path ratios of the right commands lie against the chatter's forced onto a
+command (the grammar alone).
+
     .venv/bin/python bench/asr.py [--tune] [--quick] [--misses] [--cache FILE[,FILE…]]
-        [--conditions C:LEAD,…] [--detail]
+        [--conditions C:LEAD,…] [--detail] [--settings JSON]
 """
 
 from __future__ import annotations
@@ -41,6 +47,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import json
 import pickle
 import sys
 from collections.abc import Sequence
@@ -68,6 +75,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "'chatter' among them: the chatter too")
     ap.add_argument("--detail", action="store_true",
                     help="also print the rate per condition and voice, and the grammar's alone")
+    ap.add_argument("--settings", default=None, metavar="JSON",
+                    help="SphinxSettings fields to change, as a JSON object "
+                    "(e.g. '{\"cmn\": \"batch\"}')")
     args = ap.parse_args(argv)
     reason = espeak_missing()
     if reason is None:
@@ -104,7 +114,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         conditions = [_condition(c) for c in names if c != "chatter"]
     noises = ev.Noises([t for t, _ in ev.read_corpus(CORPUS / "babble.txt")],
                        seed=11 if args.tune else 23)
-    defaults = SphinxSettings()
+    try:
+        changed = json.loads(args.settings) if args.settings else {}
+        if not isinstance(changed, dict):
+            raise ValueError("expected a JSON object of SphinxSettings fields")
+        defaults = SphinxSettings(**changed)
+    except ValueError as err:  # pydantic's ValidationError and JSONDecodeError too
+        ap.error(f"--settings: {err}")
     open_settings = defaults.model_copy(update={
         "min_confidence": 0.0, "score_mid": -1e6, "min_word_score": -1e12,
         "max_unexplained": 1.0, "max_outside": 1.0, "strict_min_confidence": 0.0,
@@ -187,6 +203,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"  {_label(kind)} lead {lead:g} s {voice.kind}: right "
                       f"{100 * b.accuracy:.1f}% (grammar alone {100 * g.accuracy:.1f}%) "
                       f"of {b.commands}")
+        if s.commands and s.chatter:
+            for who in (None, *(v.kind for v in voices)):
+                print(f"  {who or 'all voices'}: right commands against chatter forced "
+                      "onto a command (median, p10 / median, p90): " + "; ".join(
+                          _separation(ev.separation(outcomes, parse, f, who), f)
+                          for f in ("phone_ratio", "english_ratio")))
     if args.misses:
         for m in s.missed:
             print("  missed", m)
@@ -200,6 +222,11 @@ def _value(v: object) -> str:
     if isinstance(v, dict):
         return "{" + ", ".join(f"{k}: {x:g}" for k, x in v.items()) + "}"
     return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _separation(sep: ev.Separation, name: str) -> str:
+    return (f"{name} {sep.right_median:.1f}, {sep.right_p10:.1f} / {sep.chatter_median:.1f}, "
+            f"{sep.chatter_p90:.1f} ({sep.n_right} / {sep.n_chatter})")
 
 
 def _condition(text: str) -> tuple[str, float]:

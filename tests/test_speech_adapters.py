@@ -645,6 +645,42 @@ def test_rejection_curve_is_fitted_and_thresholds_tuned_per_group_under_the_limi
         ev.tune_settings([outcome("stop", "stop", -8.0)] * 3, SphinxSettings(), parse)
 
 
+def test_separation_sets_right_commands_against_chatter_forced_onto_a_command() -> None:
+    from adapters.speech import asr_eval as ev
+    from adapters.speech.sphinx.recognizer import Recognition
+    from adapters.speech.synthetic import Voice
+
+    def outcome(intent: str | None, hyp: str, ratio: float, kind: str) -> ev.Outcome:
+        clip = ev.Clip(hyp, intent, None, Voice("en-us", 160, 50, kind), "quiet", 0.5,
+                       np.zeros(0, dtype=np.int16), 0, 16000, 32000)
+        sc = Scores(40, ratio, ratio, 0.0, phones=4, english_ratio=ratio / 2)
+        r = Recognition(hyp, hyp, None, None, 1.0, True, 0.5, 1.0, 1.1, 0.01, 100, sc)
+        return ev.Outcome(clip, [r], 0.01)
+
+    def parse(text: str) -> tuple[str | None, str | None]:
+        intent = commands.parse(text)
+        return (intent.name, intent.argument) if intent else (None, None)
+
+    outcomes = (
+        [outcome("stop", "stop", -float(i), "male") for i in range(1, 12)]  # -1 … -11
+        + [outcome("stop", "start", -2.0, "male")]  # a wrong command: on neither side
+        + [outcome(None, "stop", -20.0 - i, "male") for i in range(11)]  # -20 … -30
+        + [outcome(None, "hello there", -1.0, "male")]  # parses to nothing: left out
+        + [outcome("stop", "stop", -math.inf, "child"), outcome("stop", "stop", -4.0, "child")]
+    )
+    male = ev.separation(outcomes, parse, voice="male")
+    assert (male.n_right, male.n_chatter) == (11, 11)
+    assert male.right_median == pytest.approx(-6.0) and male.right_p10 == pytest.approx(-10.0)
+    assert male.chatter_median == pytest.approx(-25.0)
+    assert male.chatter_p90 == pytest.approx(-21.0)
+    assert ev.separation(outcomes, parse, "english_ratio", "male").right_median == (
+        pytest.approx(-3.0))
+    child = ev.separation(outcomes, parse, voice="child")  # the -inf one is left out
+    assert (child.n_right, child.right_median, child.n_chatter) == (1, -4.0, 0)
+    assert math.isnan(child.chatter_median)
+    assert ev.separation(outcomes, parse).n_right == 12
+
+
 def test_rejection_weights_are_named_scores() -> None:
     weighed = SphinxSettings(score_weights={"outside": -10.0})
     plain = Scores(40, -20.0, -20.0, 0.0, phones=4)

@@ -344,6 +344,51 @@ def summarise(
 
 
 @dataclass(frozen=True)
+class Separation:
+    """How far one score of the right commands' utterances lies above the chatter's
+    forced onto a command (see :func:`separation`): the right ones' median and 10th
+    percentile, the chatter's median and 90th percentile, and how many of each."""
+
+    right_median: float
+    right_p10: float
+    chatter_median: float
+    chatter_p90: float
+    n_right: int
+    n_chatter: int
+
+
+def separation(outcomes: Iterable[Outcome], parse: Parse, feature: str = "phone_ratio",
+               voice: str | None = None) -> Separation:
+    """``feature`` (one of the scores, e.g. ``phone_ratio``, ``english_ratio``) of every
+    utterance whose hypothesis parses to its clip's intent (right commands) against every
+    chatter utterance whose hypothesis parses to any intent (chatter forced onto a
+    command), no threshold applied (the grammar alone); ``voice``: only clips of that
+    voice kind. Non-finite scores are left out; NaN where a side has none."""
+    right: list[float] = []
+    chatter: list[float] = []
+    for o in outcomes:
+        if voice is not None and o.clip.voice.kind != voice:
+            continue
+        for r in o.results:
+            intent = parse(r.hypothesis)[0] if r.hypothesis else None
+            if intent is None:
+                continue
+            value = r.scores.feature(feature)
+            if not math.isfinite(value):
+                continue
+            if o.clip.intent is None:
+                chatter.append(value)
+            elif intent == o.clip.intent:
+                right.append(value)
+
+    def pct(x: list[float], q: float) -> float:
+        return float(np.percentile(x, q)) if x else math.nan
+
+    return Separation(pct(right, 50), pct(right, 10), pct(chatter, 50), pct(chatter, 90),
+                      len(right), len(chatter))
+
+
+@dataclass(frozen=True)
 class _Table:
     """Every utterance with a parsable hypothesis, as arrays: its clip, whether its
     intent is strict, right for its clip, and its scores (``x``: phone_ratio then
