@@ -27,6 +27,7 @@ import logging
 import math
 import queue
 import random
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -145,7 +146,8 @@ class WorkDone:
 
 @dataclass(frozen=True)
 class Shutdown:
-    pass
+    """Stop :meth:`Interaction.run` once the inputs posted before it are handled (to
+    stop at once, whatever is queued, call :meth:`Interaction.shutdown`)."""
 
 
 Input = (
@@ -237,7 +239,12 @@ class Interaction:
         self.emitter = emitter
         self.background = background
         self.clock = clock
-        self._queue: queue.SimpleQueue[Input] = queue.SimpleQueue()
+        #: (the controller's clock when it was posted, input), in the order posted
+        self._queue: queue.SimpleQueue[tuple[float, Input]] = queue.SimpleQueue()
+        #: The time the controller is at while it handles an input or fires a timer:
+        #: when the input was posted, or the timer's deadline (None between inputs).
+        self._now: float | None = None
+        self._stop = threading.Event()
         self._timers: list[_Timer] = []
         self._seq = itertools.count()
         self._entry = 0  # incremented on every state entry (invalidates stale timers)
@@ -279,7 +286,6 @@ class Interaction:
         self._name_target: str | None = None
         self._name_deadline = -1e18
         self._asked_name = False
-        self._stopping = False
         self._taken = False  # set by every transition taken (see _fire)
 
         self.machine = Machine(
@@ -305,24 +311,49 @@ class Interaction:
 
     def post(self, item: Input) -> None:
         """Hand an input to the controller (any thread; never blocks)."""
-        self._queue.put(item)
+        self._queue.put((self.clock(), item))
+
+    def shutdown(self) -> None:
+        """Make :meth:`run` return (any thread; never blocks): after the input being
+        handled, if any, and before any input still queued, however many there are."""
+        self._stop.set()
+        self._queue.put((self.clock(), Shutdown()))  # wakes run() if it waits
 
     def run(self) -> None:
-        """Process inputs until :class:`Shutdown` (the daemon's FSM thread).
+        """Process inputs until :meth:`shutdown` (or a :class:`Shutdown` input): the daemon's
+        FSM thread.
 
+        Inputs are handled in the order they were posted, each at the time it was posted:
+        the timers (and the moment a tracked user counts as lost) due before an input
+        was posted fire before it, and a timer armed while handling it counts from that
+        time. So a controller that falls behind its inputs (a busy CPU) still does what
+        it would have done on time, only later: a recording window holds the frames that
+        arrived while it was open, not the ones the controller happened to reach.
         Between inputs the thread sleeps until the next thing :meth:`_tick` has to notice
-        — the first timer, or the moment a tracked user counts as lost — instead of
-        polling (at most :data:`_IDLE_WAIT` s, so that a clock other than the wall clock
-        is still followed)."""
-        while not self._stopping:
-            timeout = self._next_wait()
+        instead of polling (at most :data:`_IDLE_WAIT` s, so that a clock other than the
+        wall clock is still followed)."""
+        while not self._stop.is_set():
             try:
-                item = self._queue.get(timeout=timeout)
+                posted, item = self._queue.get(timeout=self._next_wait())
             except queue.Empty:
-                item = None
+                self._guarded(self._tick)
+                continue
+            if self._stop.is_set():
+                return
+            self._step(posted, item)
+
+    def _step(self, posted: float, item: Input) -> None:
+        """Fire what was due before ``item`` was posted (at ``posted``), then handle it."""
+        self._now = posted
+        try:
             self._guarded(self._tick)
-            if item is not None:
-                self._guarded(lambda it=item: self.handle(it))  # type: ignore[misc]
+            self._guarded(lambda: self.handle(item))
+        finally:
+            self._now = None
+
+    def _time(self) -> float:
+        """The controller's present: the input's or timer's time, else the clock."""
+        return self.clock() if self._now is None else self._now
 
     def _next_wait(self) -> float:
         """Seconds until :meth:`_tick` may have something to do (0 … _IDLE_WAIT)."""
@@ -330,19 +361,22 @@ class Interaction:
         if self._timers:
             deadline = self._timers[0].deadline
         if self.user_present:
-            lost = self._last_seen + self.options.wait(self.options.user_lost_seconds)
-            deadline = min(deadline, lost + _LOST_SLACK)
+            deadline = min(deadline, self._lost_at() + _LOST_SLACK)
         return min(_IDLE_WAIT, max(0.0, deadline - self.clock()))
+
+    def _lost_at(self) -> float:
+        """When the tracked user counts as lost if no frame comes before."""
+        return self._last_seen + self.options.wait(self.options.user_lost_seconds)
 
     def drain(self) -> None:
         """Process every pending input and due timer now (tests, single-threaded)."""
         while True:
-            self._guarded(self._tick)
             try:
-                item = self._queue.get_nowait()
+                posted, item = self._queue.get_nowait()
             except queue.Empty:
+                self._guarded(self._tick)
                 return
-            self._guarded(lambda it=item: self.handle(it))  # type: ignore[misc]
+            self._step(posted, item)
 
     def _guarded(self, fn: Callable[[], None]) -> None:
         try:
@@ -400,7 +434,7 @@ class Interaction:
         elif isinstance(item, WorkDone):
             self._on_work_done(item)
         elif isinstance(item, Shutdown):
-            self._stopping = True
+            self._stop.set()
 
     def _on_frame(self, f: Frame) -> None:
         joints = f.joints
@@ -550,25 +584,36 @@ class Interaction:
 
     def _arm_wall(self, name: str, wall_seconds: float) -> None:
         heapq.heappush(
-            self._timers, _Timer(self.clock() + wall_seconds, next(self._seq), name, self._entry)
+            self._timers, _Timer(self._time() + wall_seconds, next(self._seq), name, self._entry)
         )
 
     def _tick(self) -> None:
-        now = self.clock()
-        if self.user_present and now - self._last_seen > self.options.wait(
-            self.options.user_lost_seconds
-        ):
-            self.user_present = False
-            self.emitter.event("user_lost")
-            self._fire("user_lost")
-        while self._timers and self._timers[0].deadline <= now:
-            timer = heapq.heappop(self._timers)
-            if timer.entry != self._entry:
-                continue  # armed in an earlier visit of a state
-            trigger = _TIMER_TRIGGERS[timer.name]
-            if trigger == "timeout":
-                self.emitter.event("timeout", state=self.state)
-            self._fire(trigger)
+        """Fire, in time order, the timers due by now (:meth:`_time`) and the loss of a
+        tracked user whose last frame is too old; each fires at its own time."""
+        now = self._time()
+        outer = self._now
+        try:
+            while True:
+                lost = self._lost_at() if self.user_present else math.inf
+                due = self._timers[0].deadline if self._timers else math.inf
+                if not lost < now and not due <= now:
+                    return
+                if lost < now and lost <= due:
+                    self._now = lost
+                    self.user_present = False
+                    self.emitter.event("user_lost")
+                    self._fire("user_lost")
+                    continue
+                timer = heapq.heappop(self._timers)
+                if timer.entry != self._entry:
+                    continue  # armed in an earlier visit of a state
+                self._now = timer.deadline
+                trigger = _TIMER_TRIGGERS[timer.name]
+                if trigger == "timeout":
+                    self.emitter.event("timeout", state=self.state)
+                self._fire(trigger)
+        finally:
+            self._now = outer
 
     def _submit(self, kind: str, work: Callable[[], Any], context: Any = None) -> None:
         """Run ``work`` in the background; its result comes back as :class:`WorkDone`."""
@@ -683,7 +728,7 @@ class Interaction:
         return self._asked_name
 
     def naming_open(self, event: EventData | None = None) -> bool:
-        return self._name_target is not None and self.clock() < self._name_deadline
+        return self._name_target is not None and self._time() < self._name_deadline
 
     def motion_ok(self, event: EventData) -> bool:
         return bool(event.kwargs.get("ok", True))
@@ -1083,7 +1128,7 @@ class Interaction:
         self._pending_name = None
         self.demos = []
         self._name_target = name
-        self._name_deadline = self.clock() + self.options.wait(self.options.timeouts["name"])
+        self._name_deadline = self._time() + self.options.wait(self.options.timeouts["name"])
         self._play(name, "learned")
 
     def rename_learned(self, event: EventData) -> None:
