@@ -207,6 +207,10 @@ class Bus:
         self._resources: list[Any] = []
         self._tokens: dict[str, zenoh.LivelinessToken] = {}
         self._lock = threading.Lock()
+        #: set by close(): publishing ends; ``_publishing`` counts the puts under way
+        self._closed = False
+        self._publishing = 0
+        self._quiet = threading.Condition(self._lock)
         self._outbox: queue.SimpleQueue[tuple[str, Message] | None] = queue.SimpleQueue()
         self._outbox_thread: threading.Thread | None = None
         self._jobs: queue.SimpleQueue[Callable[[], None] | None] = queue.SimpleQueue()
@@ -217,6 +221,7 @@ class Bus:
 
     def setup(self) -> None:
         self._session = open_session(zenoh_config(self.cfg, self.role))
+        self._closed = False
         self._outbox_thread = threading.Thread(
             target=self._drain_outbox, name="naomi-bus-outbox", daemon=True
         )
@@ -233,6 +238,8 @@ class Bus:
             self._worker.join(timeout=30)
             self._worker = None
         with self._lock:
+            self._closed = True  # no publish starts from now on; the ones under way end
+            self._quiet.wait_for(lambda: self._publishing == 0, timeout=5.0)
             resources = (
                 list(self._tokens.values()) + self._resources + list(self._publishers.values())
             )
@@ -266,23 +273,37 @@ class Bus:
     # publishing --------------------------------------------------------------
 
     def publish(self, suffix: str, message: Message) -> None:
-        """Publish ``message`` on ``suffix`` (JSON). Safe from any non-callback thread."""
+        """Publish ``message`` on ``suffix`` (JSON). Safe from any non-callback thread.
+
+        Once :meth:`close` has begun nothing is published (a thread that is still
+        running at shutdown has no one left to tell): ``message`` is dropped."""
         expected = PAYLOADS.get(suffix)
         if expected is not None and not isinstance(message, expected):
             raise TypeError(f"{suffix} carries {expected.__name__}, not {type(message).__name__}")
-        pub = self._publishers.get(suffix)
-        if pub is None:
+        with self._lock:
+            if self._closed:
+                log.debug("bus closed: %s not published", suffix)
+                return
+            self._publishing += 1
+        try:
+            pub = self._publishers.get(suffix)
+            if pub is None:
+                with self._lock:
+                    pub = self._publishers.get(suffix)
+                    if pub is None:
+                        pub = self.session.declare_publisher(
+                            self.key(suffix),
+                            encoding=zenoh.Encoding(JSON),
+                            express=True,
+                            congestion_control=congestion_control(suffix),
+                        )
+                        self._publishers[suffix] = pub
+            pub.put(message.model_dump_json(exclude_none=True))
+        finally:
             with self._lock:
-                pub = self._publishers.get(suffix)
-                if pub is None:
-                    pub = self.session.declare_publisher(
-                        self.key(suffix),
-                        encoding=zenoh.Encoding(JSON),
-                        express=True,
-                        congestion_control=congestion_control(suffix),
-                    )
-                    self._publishers[suffix] = pub
-        pub.put(message.model_dump_json(exclude_none=True))
+                self._publishing -= 1
+                if not self._publishing:
+                    self._quiet.notify_all()
 
     def publish_later(self, suffix: str, message: Message) -> None:
         """Publish from the outbox thread: what a Zenoh callback may do."""

@@ -74,7 +74,6 @@ from fsm.machine import (
     MotionFinished,
     RobotAngles,
     RobotLink,
-    Shutdown,
 )
 from fsm.worker import Worker
 
@@ -531,9 +530,11 @@ class Daemon:
             except Exception:
                 log.exception("could not send the safe posture")
         if self.machine is not None:
-            self.machine.post(Shutdown())
+            self.machine.shutdown()  # before the inputs still queued, however many
         if self._fsm_thread is not None:
             self._fsm_thread.join(timeout=10)
+            if self._fsm_thread.is_alive():  # stuck in one input: the bus drops its output
+                log.warning("the interaction machine did not stop within 10 s")
         if self.worker is not None and not self.worker.close(timeout=10):
             log.warning("background work still running at shutdown")
         for thread in self._threads:
