@@ -263,6 +263,7 @@ class Interaction:
         # recording buffers
         self._window_t: list[float] = []
         self._window: list[np.ndarray[Any, Any]] = []
+        self._window_opened = math.inf  # when the recording window opened (clock)
         self._touch_t: list[float] = []
         self._touch: list[list[float]] = []
         self._touch_recording = False
@@ -323,12 +324,16 @@ class Interaction:
         """Process inputs until :meth:`shutdown` (or a :class:`Shutdown` input): the daemon's
         FSM thread.
 
-        Inputs are handled in the order they were posted, each at the time it was posted:
-        the timers (and the moment a tracked user counts as lost) due before an input
-        was posted fire before it, and a timer armed while handling it counts from that
-        time. So a controller that falls behind its inputs (a busy CPU) still does what
-        it would have done on time, only later: a recording window holds the frames that
-        arrived while it was open, not the ones the controller happened to reach.
+        Inputs are handled in the order they were posted, each judged by the time it was
+        posted: the timers (and the moment a tracked user counts as lost) due before an
+        input was posted fire before it, later ones after it. Deadlines count from when
+        the machine acts (the clock when it arms them: a recording window opens when the
+        robot says it watches). So a controller that falls behind its inputs (a busy
+        CPU) still judges them as it would have on time: a recording window holds the
+        frames that arrived while it was open — not those that arrived before it opened
+        and were reached after, nor is one that arrived in time left out because the
+        controller reached it late — and a child whose frames wait in the queue is not
+        lost.
         Between inputs the thread sleeps until the next thing :meth:`_tick` has to notice
         instead of polling (at most :data:`_IDLE_WAIT` s, so that a clock other than the
         wall clock is still followed)."""
@@ -454,7 +459,7 @@ class Interaction:
             angles = self._retargeter.update(f.joints, f.t)
             if angles:
                 self.robot.command(angles, self.options.imitation_speed)
-        if state in RECORDING:
+        if state in RECORDING and self._time() >= self._window_opened:
             self._window_t.append(f.t)
             self._window.append(frame_to_array(joints))
 
@@ -584,7 +589,7 @@ class Interaction:
 
     def _arm_wall(self, name: str, wall_seconds: float) -> None:
         heapq.heappush(
-            self._timers, _Timer(self._time() + wall_seconds, next(self._seq), name, self._entry)
+            self._timers, _Timer(self.clock() + wall_seconds, next(self._seq), name, self._entry)
         )
 
     def _tick(self) -> None:
@@ -768,8 +773,13 @@ class Interaction:
     def on_enter_imitate(self, event: EventData) -> None:
         self._retargeter.reset()
 
-    def on_enter_record(self, event: EventData) -> None:
+    def _open_window(self) -> None:
+        """Start an empty recording window now: frames that arrived before are not in it."""
         self._window_t, self._window = [], []
+        self._window_opened = self.clock()
+
+    def on_enter_record(self, event: EventData) -> None:
+        self._open_window()
         self.say("query_watch")
         self._arm("window", self.options.record_seconds)
 
@@ -841,7 +851,7 @@ class Interaction:
         self._retargeter.reset()
 
     def on_enter_game_copy(self, event: EventData) -> None:
-        self._window_t, self._window = [], []
+        self._open_window()
         self.say("game_your_turn")
         self._arm("window", self.options.game_copy_seconds)
 
@@ -858,7 +868,7 @@ class Interaction:
         self._drop_work()  # a late score is dropped
 
     def on_enter_record_demo(self, event: EventData) -> None:
-        self._window_t, self._window = [], []
+        self._open_window()
         self.say("demo_start")
 
     def on_exit_record_demo(self, event: EventData) -> None:
@@ -1128,7 +1138,7 @@ class Interaction:
         self._pending_name = None
         self.demos = []
         self._name_target = name
-        self._name_deadline = self._time() + self.options.wait(self.options.timeouts["name"])
+        self._name_deadline = self.clock() + self.options.wait(self.options.timeouts["name"])
         self._play(name, "learned")
 
     def rename_learned(self, event: EventData) -> None:

@@ -30,7 +30,8 @@ def _to_imitate(r: Rig) -> None:
     assert r.state == "imitate"
 
 
-def test_a_window_holds_the_frames_that_arrived_while_it_was_open_however_late() -> None:
+def _query_rig() -> tuple[Rig, list[np.ndarray[Any, Any]]]:
+    """A rig in ``imitate`` whose classifier keeps the windows it is given."""
     r = rig(record_seconds=5.0)
     seen: list[np.ndarray[Any, Any]] = []
     decide = answer(None)
@@ -41,14 +42,30 @@ def test_a_window_holds_the_frames_that_arrived_while_it_was_open_however_late()
 
     r.library.answer = spy
     _to_imitate(r)
+    return r, seen
+
+
+def test_a_window_holds_the_frames_that_arrived_while_it_was_open_however_late() -> None:
+    r, seen = _query_rig()
     before = len(r.emitter.states)
-    r.machine.post(Heard("do you know this movement?", parse("do you know this movement?")))
+    r.hear("do you know this movement?")  # the window opens now
     _post_frames(r, 7.0)  # 5 s of window, then 2 s more, none handled yet
     r.clock.now += 3.0  # and the controller gets to them 3 s late
     r.machine.drain()
     assert [s for s, _, _ in r.emitter.states[before:]][:2] == ["record", "classify"]
     assert len(seen) == 1
     assert abs(len(seen[0]) - 5.0 * 30) <= 1  # the window's 5 s, not what came after
+
+
+def test_a_window_opens_when_the_robot_says_it_watches_not_before() -> None:
+    r, seen = _query_rig()
+    r.machine.post(Heard("do you know this movement?", parse("do you know this movement?")))
+    _post_frames(r, 2.0)  # frames that arrive while the question waits in the queue
+    r.machine.drain()  # the question is reached: the robot says it watches now
+    assert r.state == "record" and r.speech.ids()[-1] == "query_watch"
+    r.frames(5.5)
+    assert len(seen) == 1
+    assert abs(len(seen[0]) - 5.0 * 30) <= 1  # none of the 2 s before the window opened
 
 
 def test_a_child_is_not_lost_while_its_frames_wait_in_the_queue() -> None:
