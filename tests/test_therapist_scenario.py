@@ -26,6 +26,13 @@ from tests.scenario_helpers import Child, WireClient, in_process_daemon, scenari
 SCALE = 0.25
 WAIT = 45.0
 GAME = ["raise_arms", "goodbye"]
+#: How the synthetic child copies: as a child does, it starts when the robot says it is
+#: its turn (the machine enters ``game_copy``, whose window opens then) and is done
+#: before the window (``game.copy_seconds``, 6 s) closes; always in the same style
+#: (the first style seed, 0) so that a run scores the same copy every time (the styles
+#: of a movement differ, and some of them are only a fair copy of its signature).
+COPY_SECONDS = 5.0
+COPY_STYLE = 0
 
 
 @dataclass
@@ -83,8 +90,8 @@ def test_the_copy_me_game_over_the_wire(world: World) -> None:
     lines = Lines("en")
     for movement in shown:
         k = c.mark()
-        c.wait_state("game_copy", WAIT, k)  # after the robot showed it
-        child.perform(movement, 6.0)
+        c.wait_state("game_copy", WAIT, k)  # after the robot showed it: your turn
+        child.perform(movement, COPY_SECONDS, style=COPY_STYLE)
         scored = c.wait_event("game_score", WAIT, k)
         assert scored["movement"] == movement
         assert 0.0 <= scored["score"] <= 100.0
