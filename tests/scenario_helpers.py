@@ -409,12 +409,20 @@ class Child:
         self._thread = threading.Thread(target=self._run, name="test-child", daemon=True)
         self._thread.start()
 
-    def perform(self, movement: str, duration_s: float, **variation: Any) -> None:
-        """Do ``movement`` for ``duration_s`` (stream seconds) now, then stand still."""
+    def perform(self, movement: str, duration_s: float, **variation: Any) -> float:
+        """Do ``movement`` for ``duration_s`` (stream seconds) now, then stand still;
+        returns the stream time it starts at (see :attr:`time`)."""
         from models.human import Step
 
         with self._lock:
             self._performer.set_steps([Step(movement, duration_s=duration_s, **variation)])
+            return self._performer.time
+
+    @property
+    def time(self) -> float:
+        """The stream time of the next frame, s (how far the child has got)."""
+        with self._lock:
+            return self._performer.time
 
     def still(self) -> None:
         """Stand still from now on (the performer's idle behaviour)."""
