@@ -527,23 +527,36 @@ class ZenohHand:
 
 
 class QiHand:
-    """A hand on the NAOqi emulator (its ``NaomiEmulator`` test service, over qi)."""
+    """A hand on the NAOqi emulator (its ``NaomiEmulator`` test service, over qi).
+
+    Like a person's hand it is on the robot only while it does something: each touch
+    (``drag``, ``release``) opens its own qi session and closes it, so no connection
+    sits idle for the length of a module (one such connection was once found dropped
+    after the story test, cause unknown; the daemon's own link was fine)."""
 
     def __init__(self, url: str) -> None:
+        self.url = url
+
+    def _touch(self, method: str, *args: Any) -> None:
         import qi
 
-        self.session = qi.Session()
-        self.session.connect(url)
-        self.hooks = self.session.service("NaomiEmulator")
+        session = qi.Session()
+        try:
+            session.connect(self.url)
+            getattr(session.service("NaomiEmulator"), method)(*args)
+        except RuntimeError as err:
+            raise RuntimeError(f"the hand's {method} on {self.url} failed: {err}") from err
+        finally:
+            session.close()
 
     def drag(self, link: str, target: tuple[float, float, float], duration: float) -> None:
-        self.hooks.drag(link, list(target), duration)
+        self._touch("drag", link, list(target), duration)
 
     def release(self) -> None:
-        self.hooks.release()
+        self._touch("release")
 
     def close(self) -> None:
-        self.session.close()
+        """Nothing stays open between touches."""
 
 
 #: Link whose origin a person's hand holds: the simulator's and the emulator's name.
