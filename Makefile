@@ -8,9 +8,11 @@ STAMP  := $(VENV)/.installed
 EXTRAS := sim,naoqi,asr,plot,camera,web,dev
 PYTEST_ARGS ?=
 # pytest worker processes of make test (pytest-xdist; a test file stays on one worker, so
-# a module's deployment starts once). 0: one process, the default until the real-time
-# tests pass under two workers (docs/DEVELOPING.md, "Tests"); make test JOBS=2 is faster.
-JOBS ?= 0
+# a module's deployment starts once): 2 where there are at least 2 cores, else 0 (one
+# process); docs/DEVELOPING.md, "Tests". make test JOBS=0 runs everything in one process.
+# (nproc counts the cores this process may use; OMP_NUM_THREADS would change its answer.)
+JOBS ?= $(shell n=$$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc 2>/dev/null || echo 1); \
+          if [ "$$n" -ge 2 ]; then echo 2; else echo 0; fi)
 
 .PHONY: run test test-slow lint demo bench system-deps constraints clean
 
