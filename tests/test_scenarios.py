@@ -461,6 +461,8 @@ def test_show_me_plays_a_known_movement_and_cancel_gives_up_anything(world: Depl
     wait_until("half a demonstration", lambda: not child.busy, WAIT)
     c.say("cancel")
     c.wait_state("imitate", WAIT, k)
+    # published after the transition and on another key: it may come after the state
+    c.wait_event("cancelled", WAIT, k)
     assert c.state_path(m) == ["listen", "imitate", "listen", "record_demo", "imitate"]
     kinds = [e["kind"] for e in c.events.since(m["events"])]
     assert kinds.count("cancelled") == 2 and "demo_recorded" not in kinds
