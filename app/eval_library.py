@@ -27,8 +27,8 @@ none of the library's); :func:`expected_calibration_error` measures it.
 The participants of :data:`KG_TUNING_PARTICIPANTS` are the ones the synthetic people
 were calibrated on; the others are the held-out half. The shipped decision rule is
 fitted on every participant (:func:`fit_decision_rule`), so its own answers on them are
-optimistic; :func:`cross_fitted_report` answers each half with a rule fitted on the
-other half only, the measure of how the rule does on people it has never seen. Reports
+optimistic; :func:`cross_fitted_report` answers each participant with a rule fitted on
+the others only, the measure of how the rule does on people it has never seen. Reports
 give the two halves apart.
 """
 
@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.datasets import KinderGatorEntry, list_kinder_gator, read_kinder_gator
+from models.recognition.answer import DECISION_FEATURES
 
 if TYPE_CHECKING:
     from models.recognition.decision import DecisionRule
@@ -358,6 +359,8 @@ class Described:
     kind: Kind
     best: str | None
     features: NDArray[np.float64]
+    #: what each of ``features`` is (the library's decision feature names)
+    names: tuple[str, ...] = DECISION_FEATURES
 
 
 def describe_trials(
@@ -388,6 +391,7 @@ def describe_trials(
             lib = MovementLibrary(cfg, store)
             lib.setup()
             key = lib.base_key()
+            names = lib.decision_feature_names()
             for i, e in enumerate(entries):
                 rec = read_kinder_gator(e.path)
                 best, f = lib.describe(rec.frames, rec.times)
@@ -396,6 +400,7 @@ def describe_trials(
                         **_about(e),
                         best=best,
                         features=np.asarray(f, dtype=np.float64),
+                        names=names,
                     )
                 )
                 if progress is not None:
@@ -407,17 +412,19 @@ def fit_rule(described: Sequence[Described]) -> DecisionRule:
     """The decision rule fitted on ``described`` trials (related motions left out;
     thresholds chosen on folds by participant for :data:`FIT_MAX_ACCEPT_OTHER` and
     :data:`FIT_MAX_WRONG_NAME`)."""
-    from models.recognition.answer import DECISION_FEATURES
     from models.recognition.decision import DecisionRule
 
     scored = [d for d in described if d.kind != "related"]
     if not any(d.truth is not None for d in scored):
         raise ValueError("no library movement's performance among the trials to fit on")
+    names = {d.names for d in scored}
+    if len(names) != 1:
+        raise ValueError("the trials were described with different decision features")
     return DecisionRule.fit(
         np.stack([d.features for d in scored]),
         [d.truth is not None and d.best == d.truth for d in scored],
         [d.truth is not None for d in scored],
-        DECISION_FEATURES,
+        names.pop(),
         groups=[d.participant for d in scored],
         max_accept_other=FIT_MAX_ACCEPT_OTHER,
         max_wrong_name=FIT_MAX_WRONG_NAME,
@@ -443,17 +450,18 @@ def answer(rule: DecisionRule, d: Described) -> Trial:
 
 
 def cross_fitted_report(described: Sequence[Described]) -> LibraryReport:
-    """Each half of the participants (tuning, held-out: :data:`KG_TUNING_PARTICIPANTS`)
-    answered with a decision rule fitted on the other half only: how the rule does on
-    people it was not fitted on (the shipped rule is fitted on both halves)."""
+    """Each participant answered with a decision rule fitted on the other participants
+    only (leave one participant out): how the rule does on people it was not fitted on,
+    with nearly as many people to fit on as the shipped rule (fitted on all of them)."""
     report = LibraryReport()
-    for tuning in (True, False):
-        fold = [d for d in described if (d.participant in KG_TUNING_PARTICIPANTS) == tuning]
-        rest = [d for d in described if (d.participant in KG_TUNING_PARTICIPANTS) != tuning]
-        if not fold or not rest:
-            raise ValueError("cross-fitting needs trials of both halves of the participants")
-        rule = fit_rule(rest)
-        report.trials.extend(answer(rule, d) for d in fold)
+    people = sorted({d.participant for d in described})
+    if len(people) < 2:
+        raise ValueError(
+            f"cross-fitting needs the trials of at least two participants, got {people}"
+        )
+    for person in people:
+        rule = fit_rule([d for d in described if d.participant != person])
+        report.trials.extend(answer(rule, d) for d in described if d.participant == person)
     _summarise_parts(report)
     return report
 
@@ -511,13 +519,13 @@ def fit_decision_rule(
 
 def format_library_report(report: LibraryReport, cross_fitted: bool = False) -> str:
     """The report as text: per part (tuning, held-out) and group. ``cross_fitted``: the
-    report of :func:`cross_fitted_report` (each half answered by a rule fitted on the
-    other), else the shipped library's own answers."""
+    report of :func:`cross_fitted_report` (each participant answered by a rule fitted
+    on the others), else the shipped library's own answers."""
     if cross_fitted:
         head = (
             "The shipped library's classifier on Kinder-Gator trials (one trial, one "
-            "window), each half of the participants answered by the decision rule fitted "
-            "on the other half: the rule on people it was not fitted on."
+            "window), each participant answered by the decision rule fitted on the other "
+            "participants: the rule on people it was not fitted on."
         )
     else:
         head = (

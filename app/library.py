@@ -357,6 +357,14 @@ class MovementLibrary:
             r = clf.classify(window, user=self._user())
             return r.best, clf.decision_features([window], user=self._user())[0]
 
+    def decision_feature_names(self) -> tuple[str, ...]:
+        """What each of :meth:`describe`'s decision features is."""
+        with self._clf_lock:
+            clf = self._classifier
+            if clf is None:
+                raise RuntimeError("the library has no classifier (no movements)")
+            return tuple(clf.decision_feature_names)
+
     def _user(self) -> str:
         return self.child if self.child else SESSION_USER
 
@@ -742,7 +750,7 @@ def load_decision_rule(base_key: str, path: Path = DECISION_RULE_FILE) -> Any:
     """The decision rule of ``path`` if it was calibrated for base classifier
     ``base_key`` on the recogniser's decision features, else None (a missing or
     unreadable file, or one of other features, is logged)."""
-    from models.recognition.answer import DECISION_FEATURES
+    from models.recognition.answer import DECISION_FEATURES, readable_rule
     from models.recognition.decision import DecisionRule
 
     try:
@@ -759,10 +767,11 @@ def load_decision_rule(base_key: str, path: Path = DECISION_RULE_FILE) -> Any:
     except (KeyError, ValueError) as err:
         log.warning("decision rule %s unusable (%s)", path, err)
         return None
-    if tuple(rule.names) != DECISION_FEATURES:
+    if not readable_rule(rule.names):
         log.warning(
-            "decision rule %s was fitted on the features %s, the recogniser gives %s: not "
-            "used (refit it with naomi eval --library --fit-decision)",
+            "decision rule %s was fitted on the features %s, the recogniser gives %s and "
+            "its class posteriors: not used (refit it with naomi eval --library "
+            "--fit-decision)",
             path, list(rule.names), list(DECISION_FEATURES),
         )  # fmt: skip
         return None

@@ -37,7 +37,7 @@ def _trials(rng: np.random.Generator) -> list[el.Described]:
     return out
 
 
-def test_each_half_is_answered_by_a_rule_fitted_on_the_other(
+def test_each_participant_is_answered_by_a_rule_fitted_on_the_others(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     trials = _trials(np.random.default_rng(0))
@@ -50,9 +50,10 @@ def test_each_half_is_answered_by_a_rule_fitted_on_the_other(
 
     monkeypatch.setattr(el, "fit_rule", spy)
     report = el.cross_fitted_report(trials)
-    assert len(fitted_on) == 2
-    tuning = set(el.KG_TUNING_PARTICIPANTS)
-    assert fitted_on[0].isdisjoint(tuning) and fitted_on[1] <= tuning
+    people = {d.participant for d in trials}
+    assert len(fitted_on) == len(people) == 12
+    left_out = [people - f for f in fitted_on]  # one person each time, each person once
+    assert all(len(x) == 1 for x in left_out) and set().union(*left_out) == people
     assert len(report.trials) == len(trials)
     assert set(report.summaries) == {
         f"{part}/{group}" for part in ("tuning", "held-out", "all") for group in ("child", "adult")
@@ -75,11 +76,9 @@ def test_answer_is_the_rule_decision_with_the_best_movement() -> None:
         assert t.movement == (d.best if decision == "known" else None)
 
 
-def test_a_half_without_participants_is_a_clear_error() -> None:
-    trials = [
-        d for d in _trials(np.random.default_rng(2)) if d.participant in el.KG_TUNING_PARTICIPANTS
-    ]
-    with pytest.raises(ValueError, match="both halves"):
+def test_cross_fitting_one_participant_is_a_clear_error() -> None:
+    trials = [d for d in _trials(np.random.default_rng(2)) if d.participant == "106"]
+    with pytest.raises(ValueError, match="at least two participants"):
         el.cross_fitted_report(trials)
 
 

@@ -485,3 +485,15 @@ def test_a_decision_rule_of_other_features_is_not_used(tmp_path: Path) -> None:
     path.write_text(json.dumps({"base_key": "abc", "rule": rule}))
     assert len(DECISION_FEATURES) > 7
     assert load_decision_rule("abc", path) is None
+    # today's features then class posteriors: read; any other name after them: refused
+    for extra, readable in ((["post:goodbye", "mp:~kick"], True), (["speed"], False),
+                            (["post:"], False)):  # fmt: skip
+        names = [*DECISION_FEATURES, *extra]
+        d = len(names)
+        rule = {
+            "names": names, "mean": [0.0] * d, "scale": [1.0] * d, "coef_right": [0.0] * d,
+            "intercept_right": 0.0, "coef_mine": [0.0] * d, "intercept_mine": 0.0,
+            "known_at": 0.8, "ask_at": 0.4,
+        }  # fmt: skip
+        path.write_text(json.dumps({"base_key": "abc", "rule": rule}))
+        assert (load_decision_rule("abc", path) is not None) == readable, extra

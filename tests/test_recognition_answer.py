@@ -63,16 +63,25 @@ def test_decision_features_and_a_rule_that_asks(clf: MovementClassifier) -> None
     windows, _ = _set(MOVES, 2, 7000)
     others, _ = _set(OTHERS, 2, 8000)
     F = clf.decision_features(windows + others)
-    assert F.shape == (len(windows) + len(others), len(DECISION_FEATURES))
+    names = list(clf.decision_feature_names)
+    k = len(clf.classes_)
+    assert names == [*DECISION_FEATURES, *(f"post:{c}" for c in clf.classes_),
+                     *(f"mp:{c}" for c in clf.classes_)]  # fmt: skip
+    assert F.shape == (len(windows) + len(others), len(DECISION_FEATURES) + 2 * k)
     assert np.isfinite(F).all()
     # the Moving Pose member's own view of the best movement
-    names = list(DECISION_FEATURES)
     mp = clf.member_proba(windows, "moving_pose")
     best = [clf.classes_.index(r.best) for r in clf.predict_with_confidence(windows)]
     for f, q, c in zip(F[: len(windows)], mp, best, strict=True):
         p = min(max(float(q[c]), 1e-6), 1 - 1e-6)
         assert f[names.index("mp_best")] == pytest.approx(np.log(p / (1 - p)), abs=1e-6)
         assert f[names.index("mp_agrees")] == float(int(np.argmax(q)) == c)
+    # the class features: where the posterior goes, under the mixture and the member
+    post = np.clip(clf.predict_proba(windows), 1e-6, 1 - 1e-6)
+    q = np.clip(mp, 1e-6, 1 - 1e-6)
+    d = len(DECISION_FEATURES)
+    assert np.allclose(F[: len(windows), d : d + k], np.log(post / (1 - post)), atol=1e-6)
+    assert np.allclose(F[: len(windows), d + k :], np.log(q / (1 - q)), atol=1e-6)
     # a rule that asks about everything that is not sure: thresholds at the extremes
     rule = DecisionRule(
         DECISION_FEATURES,
@@ -110,6 +119,44 @@ def test_decision_features_and_a_rule_that_asks(clf: MovementClassifier) -> None
     finally:
         clf.decision_rule = None
         clf.decision_rule_movements = None
+
+
+def _rule_on_posterior_of(movement: str) -> DecisionRule:
+    """A rule whose P(right) is the posterior of ``movement`` (its class feature alone)."""
+    names = (*DECISION_FEATURES, f"post:{movement}")
+    d = len(names)
+    coef = np.zeros(d)
+    coef[-1] = 1.0
+    return DecisionRule(
+        names, np.zeros(d), np.ones(d), coef, 0.0, coef, 0.0, known_at=0.5, ask_at=0.2
+    )
+
+
+def test_a_rule_on_a_class_posterior_follows_renames_and_removals(
+    clf: MovementClassifier,
+) -> None:
+    windows, _ = _set(("goodbye",), 3, 7500)
+    mine = MovementClassifier.from_arrays(clf.to_arrays())
+    mine.decision_rule = _rule_on_posterior_of("goodbye")
+    post = mine.predict_proba(windows)[:, mine.classes_.index("goodbye")]
+    before = mine.predict_with_confidence(windows)
+    for r, p in zip(before, post, strict=True):
+        assert r.confidence == pytest.approx(float(p), abs=1e-5)
+    assert any(r.decision == "known" for r in before)
+    mine.rename_class("goodbye", "wave")
+    assert mine.decision_rule is not None
+    assert mine.decision_rule.names[-1] == "post:wave"
+    after = mine.predict_with_confidence(windows)
+    assert [r.decision for r in after] == [r.decision for r in before]
+    assert [r.confidence for r in after] == pytest.approx([r.confidence for r in before])
+    # saved and loaded with the renamed class
+    again = MovementClassifier.from_arrays(mine.to_arrays())
+    assert again.decision_rule is not None and again.decision_rule.names[-1] == "post:wave"
+    # the class gone: its posterior reads as 0, nothing is answered from it
+    again.remove_class("wave")
+    answers = again.predict_with_confidence(windows)
+    assert {r.decision for r in answers} == {"unknown"}
+    assert all(r.label is None for r in answers)
 
 
 def test_teaching_a_movement_the_background_holds_drops_that_background() -> None:

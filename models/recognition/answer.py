@@ -24,6 +24,15 @@ turns into known / ask / unknown:
   0 (0.5 without the member).
 
 They are logs and logits so that a logistic regression on them is close to linear.
+
+After them come the *class features*, one per class of the recogniser (background
+classes included), in the order of its classes (:func:`class_feature_names`):
+``post:<class>``, the logit of that class's posterior, then, with the Moving Pose
+member, ``mp:<class>``, the logit of that class's posterior under the member alone.
+They let a rule learn *where* a window's posterior goes: a real wave that the
+classifier half gives to "come here" differs from a real kick that goes to "kick". A
+rule may read any subset of them by name (:func:`rule_columns`); a class the recogniser
+no longer has reads as posterior 0.
 """
 
 from __future__ import annotations
@@ -33,6 +42,7 @@ from collections.abc import Sequence
 from typing import Final
 
 import numpy as np
+from numpy.typing import NDArray
 
 from models.body import FloatArray
 
@@ -51,6 +61,10 @@ DECISION_FEATURES: Final[tuple[str, ...]] = (
     "mp_background",
     "mp_agrees",
 )
+#: Prefix of the class features' names: the posterior of a class.
+POSTERIOR_PREFIX: Final[str] = "post:"
+#: Prefix of the class features' names: a class's posterior under the Moving Pose member.
+MEMBER_PREFIX: Final[str] = "mp:"
 _EPS: Final[float] = 1e-6
 
 
@@ -123,3 +137,72 @@ def decision_features(
             *member,
         ]
     )
+
+
+def class_feature_names(classes: Sequence[str], member: bool) -> tuple[str, ...]:
+    """The names of the class features of a recogniser with ``classes`` (K,), with or
+    without the Moving Pose member's (2K or K names)."""
+    names = [POSTERIOR_PREFIX + c for c in classes]
+    if member:
+        names += [MEMBER_PREFIX + c for c in classes]
+    return tuple(names)
+
+
+def class_features(post: FloatArray, frame_post: FloatArray | None) -> FloatArray:
+    """The class features (K or 2K,) of one window: the logits of its posterior ``post``
+    (K,) and, when given, of the Moving Pose member's ``frame_post`` (K,)."""
+    parts = [np.asarray(post, dtype=np.float64)]
+    if frame_post is not None:
+        parts.append(np.asarray(frame_post, dtype=np.float64))
+    q = np.clip(np.concatenate(parts), _EPS, 1.0 - _EPS)
+    return np.asarray(np.log(q) - np.log1p(-q))
+
+
+#: The value of a class feature whose class the recogniser does not have (posterior 0).
+ABSENT_CLASS: Final[float] = _logit(0.0)
+
+
+def is_class_feature(name: str) -> bool:
+    """Whether ``name`` names a class feature (``post:<class>`` or ``mp:<class>``)."""
+    return any(
+        name.startswith(prefix) and len(name) > len(prefix)
+        for prefix in (POSTERIOR_PREFIX, MEMBER_PREFIX)
+    )
+
+
+def readable_rule(names: Sequence[str]) -> bool:
+    """Whether a decision rule on features ``names`` can be answered by today's
+    recogniser: :data:`DECISION_FEATURES` first, then class features only."""
+    n = len(DECISION_FEATURES)
+    return tuple(names[:n]) == DECISION_FEATURES and all(
+        is_class_feature(x) for x in names[n:]
+    )
+
+
+def rule_columns(rule_names: Sequence[str], names: Sequence[str]) -> NDArray[np.intp]:
+    """For each of a rule's features (``rule_names``), its column among a recogniser's
+    decision features ``names``, or -1 for a class feature of a class the recogniser
+    does not have (read as :data:`ABSENT_CLASS`).
+
+    Raises
+    ------
+    ValueError
+        If a feature that is not a class feature is missing from ``names``.
+    """
+    where = {x: i for i, x in enumerate(names)}
+    out = np.empty(len(rule_names), dtype=np.intp)
+    for j, x in enumerate(rule_names):
+        i = where.get(x)
+        if i is None and not is_class_feature(x):
+            raise ValueError(f"the recogniser gives no decision feature {x!r}")
+        out[j] = -1 if i is None else i
+    return out
+
+
+def renamed_feature(name: str, old: str, new: str) -> str:
+    """A feature name after class ``old`` was renamed ``new`` (class features of
+    ``old`` change, every other name stays)."""
+    for prefix in (POSTERIOR_PREFIX, MEMBER_PREFIX):
+        if name == prefix + old:
+            return prefix + new
+    return name

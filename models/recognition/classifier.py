@@ -55,11 +55,17 @@ from models.body import FloatArray
 from models.dbmm import DbmmMixture
 from models.features import FEATURES_VERSION, moving_pose_size
 from models.recognition.answer import (
+    ABSENT_CLASS,
     DECISION_FEATURES,
     best_movement,
+    class_feature_names,
+    class_features,
     decision_features,
     is_background,
     movement_mask,
+    readable_rule,
+    renamed_feature,
+    rule_columns,
 )
 from models.recognition.calibration import (
     HeldOut,
@@ -301,6 +307,10 @@ class MovementClassifier:
         #: Background classes the last :meth:`add_class` dropped (the taught movement
         #: looked like them).
         self.dropped_background_: list[str] = []
+        #: (rule names, decision feature names, the rule's columns) of the last answer
+        self._rule_columns: tuple[tuple[str, ...], tuple[str, ...], NDArray[np.intp]] | None = (
+            None
+        )
         self._extractor = Extractor(self.rate_hz, self.facing, self.proportions)
         self._uses_frames = any(m.uses_frames for m in self.build_members())
         self._training = TrainingSet()
@@ -508,6 +518,10 @@ class MovementClassifier:
         self._personal_states.clear()
         if self.decision_rule_movements is not None and old in self.decision_rule_movements:
             self.decision_rule_movements = (self.decision_rule_movements - {old}) | {new}
+        if self.decision_rule is not None:
+            rule = self.decision_rule
+            names = tuple(renamed_feature(x, old, new) for x in rule.names)
+            self.decision_rule = dataclasses.replace(rule, names=names)
         self._state = dataclasses.replace(
             state,
             members=tuple(m.reorder(order) for m in state.members),
@@ -782,7 +796,7 @@ class MovementClassifier:
                 frame=float(values[3]),
                 frame_post=frame_post,
             )
-            out.append((post, nov, feats))
+            out.append((post, nov, np.concatenate([feats, class_features(post, frame_post)])))
         return out
 
     def predict_proba(
@@ -804,9 +818,32 @@ class MovementClassifier:
     def decision_features(
         self, windows: Sequence[FloatArray], user: str | None = None
     ) -> FloatArray:
-        """The decision features (n, len(DECISION_FEATURES)) of each window
+        """The decision features (n, len(decision_feature_names)) of each window
         (:mod:`models.recognition.answer`), what :attr:`decision_rule` answers from."""
         return np.stack([f for _, _, f in self._evaluate(windows, user)])
+
+    @property
+    def decision_feature_names(self) -> tuple[str, ...]:
+        """What each column of :meth:`decision_features` is: :data:`DECISION_FEATURES`,
+        then the class features of :attr:`classes_` (``post:<class>`` and, with the
+        Moving Pose member, ``mp:<class>``)."""
+        state = self._fitted()
+        member = self.method == "dbmm" and state.member("moving_pose") is not None
+        return DECISION_FEATURES + class_feature_names(self.classes_, member)
+
+    def _rule_input(self, rule: DecisionRule, F: FloatArray) -> FloatArray:
+        """The columns of decision features ``F`` (n, len(decision_feature_names)) that
+        ``rule`` reads, in its order (a class the classifier no longer has:
+        :data:`ABSENT_CLASS`)."""
+        names = self.decision_feature_names
+        cached = self._rule_columns
+        if cached is None or cached[0] != rule.names or cached[1] != names:
+            cached = (rule.names, names, rule_columns(rule.names, names))
+            self._rule_columns = cached
+        cols = cached[2]
+        picked = F[:, np.maximum(cols, 0)]
+        picked[:, cols < 0] = ABSENT_CLASS
+        return np.asarray(picked)
 
     def member_proba(self, windows: Sequence[FloatArray], member: str) -> FloatArray:
         """Full-window posterior (n, len(classes_)) of one DBMM member.
@@ -883,7 +920,8 @@ class MovementClassifier:
             known = nov <= 1.0 and int(np.argmax(post)) == c
             answers.append(("known" if known else "unknown", float(post[c])))
         if self.decision_rule is not None:
-            ruled = self.decision_rule.decide(np.stack([f for _, _, f in evaluated]))
+            rule = self.decision_rule
+            ruled = rule.decide(self._rule_input(rule, np.stack([f for _, _, f in evaluated])))
             calibrated = self.decision_rule_movements
             for i, (post, _, _) in enumerate(evaluated):
                 c = best_movement(post, mask)
@@ -1064,7 +1102,7 @@ class MovementClassifier:
             if "decision.rule" in arrays:
                 rule = DecisionRule.from_json(str(np.asarray(arrays["decision.rule"])))
                 # a rule saved with other decision features than today's cannot answer
-                clf.decision_rule = rule if tuple(rule.names) == DECISION_FEATURES else None
+                clf.decision_rule = rule if readable_rule(rule.names) else None
             if "decision.movements" in arrays:
                 clf.decision_rule_movements = frozenset(
                     json.loads(str(np.asarray(arrays["decision.movements"])))
