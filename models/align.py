@@ -117,23 +117,48 @@ def dtw_path(
     ``x`` (T_x, d) and ``ref`` (T_ref, d); d = 1 is passed as 1-D arrays (the C
     multivariate path rejects (T, 1) buffers). ``window``: Sakoe–Chiba band half-width
     in samples (None: unconstrained). ``psi``: samples at either end of either series
-    that may stay unmatched (psi-relaxed DTW; 0: both ends matched).
+    that may stay unmatched (psi-relaxed DTW; 0: both ends matched): the path starts at
+    (i, 0) or (0, j) with i, j ≤ psi and ends at (T_x − 1, j) or (i, T_ref − 1) within
+    psi of the last samples, wherever the distance is least (the corner on a tie).
+
+    With ``psi``, the accumulated costs come from dtaidistance's C code with only the
+    starts relaxed, and the end and the path back from it are found here:
+    dtaidistance 2.5.1's own psi-relaxed ``warping_path`` often returns one cell, the
+    last-last one, as the whole path when the best end is not that corner (its distance
+    is right). With both ``window`` and ``psi`` the series must have the same
+    length (dtaidistance's band for unequal lengths is not the one its paths follow);
+    ``ValueError`` otherwise.
     """
     from dtaidistance import dtw, dtw_ndim
 
     # the C extension needs writable, C-contiguous float64 buffers
     a = np.require(x, dtype=np.float64, requirements=["C", "W"])
     b = np.require(ref, dtype=np.float64, requirements=["C", "W"])
-    kwargs: dict[str, object] = {"use_c": True, "include_distance": True}
+    one = a.shape[1] == 1
+    if one:
+        a, b = a[:, 0].copy(), b[:, 0].copy()
+    kwargs: dict[str, object] = {"use_c": True}
     if window is not None:
         kwargs["window"] = int(window)
-    if psi:
-        kwargs["psi"] = int(psi)
-    if a.shape[1] == 1:
-        path, dist = dtw.warping_path(a[:, 0].copy(), b[:, 0].copy(), **kwargs)
-    else:
-        path, dist = dtw_ndim.warping_path(a, b, **kwargs)
-    return [(int(i), int(j)) for i, j in path], float(dist)
+    if not psi:
+        kwargs["include_distance"] = True
+        path, dist = (dtw if one else dtw_ndim).warping_path(a, b, **kwargs)
+        return [(int(i), int(j)) for i, j in path], float(dist)
+    n, m, k = a.shape[0], b.shape[0], int(psi)
+    if window is not None and n != m:
+        raise ValueError(
+            f"dtw_path with both window and psi needs series of one length, got {n} and {m}"
+        )
+    # accumulated costs (n + 1, m + 1), row and column 0 the start; ends not relaxed
+    _, acc = (dtw if one else dtw_ndim).warping_paths(
+        a, b, psi=(k, 0, k, 0), psi_neg=False, **kwargs
+    )
+    k = min(k, n - 1, m - 1)
+    ends = [(n, m)] + [(n, j) for j in range(m - k, m)] + [(i, m) for i in range(n - k, n)]
+    costs = np.array([acc[i, j] for i, j in ends])
+    i, j = ends[int(np.argmin(costs))]  # the first (the corner) on a tie
+    path = dtw.best_path(acc, row=i, col=j)
+    return [(int(r), int(c)) for r, c in path], float(acc[i, j])
 
 
 def dtw_distance(x: FloatArray, y: FloatArray, window: int | None = None) -> float:
