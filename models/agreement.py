@@ -16,7 +16,12 @@ score high.
 
 Both kinds of demonstration are compared as body points in shoulder widths, so one
 threshold serves both: skeleton frames (T, 15, 3) are made torso-relative and scaled by
-the person's shoulder width (:func:`body_points`); NAO joint angles (T, D) from
+the person's shoulder width (:func:`body_points`), one width for all the demonstrations
+compared (:func:`shoulder_width`, the median over all their frames: they are one
+person's, and a skeleton fit's shoulder width wanders by several per cent within a few
+seconds, so a width measured on each demonstration alone would rescale it against the
+others — the head and feet, 1.5–3 shoulder widths from the torso, would move though
+nobody moved them); NAO joint angles (T, D) from
 kinesthetic teaching become the robot's elbow, wrist and hand positions by forward
 kinematics, scaled by NAO's shoulder width (:func:`arm_points`), which ignores the
 angles that do not move the arm (an elbow's yaw while it is straight). The thresholds
@@ -58,23 +63,46 @@ PSI: Final[float] = 0.1
 _MAX_FRAMES: Final[int] = 120
 
 
-def body_points(frames: FloatArray) -> FloatArray:
-    """Skeleton frames (T, 15, 3) → (T, 45) torso-relative coordinates in shoulder
-    widths; a joint missing (NaN) in some frames is interpolated over time, one never
-    seen stays at the torso.
-
-    Raises ``ValueError`` for another shape or when the shoulders are never both seen.
-    """
+def _widths(frames: FloatArray) -> FloatArray:
+    """The shoulder width of each frame of (T, 15, 3) where both shoulders are seen."""
     arr = np.asarray(frames, dtype=np.float64)
     if arr.ndim != 3 or arr.shape[1:] != (15, 3):
         raise ValueError(f"frames must have shape (T, 15, 3), got {arr.shape}")
     width = np.linalg.norm(arr[:, _LEFT_SHOULDER] - arr[:, _RIGHT_SHOULDER], axis=1)
-    width = width[np.isfinite(width) & (width > 0.05)]
+    return np.asarray(width[np.isfinite(width) & (width > 0.05)], dtype=np.float64)
+
+
+def shoulder_width(*demos: FloatArray) -> float:
+    """One body scale for skeleton demonstrations (T_i, 15, 3) of one person: the median
+    shoulder width (m) over all their frames where both shoulders are seen.
+
+    Raises ``ValueError`` for another shape or when the shoulders are never both seen.
+    """
+    width = np.concatenate([_widths(d) for d in demos]) if demos else np.zeros(0)
     if width.size == 0:
         raise ValueError("frames: the shoulders are never both tracked (cannot scale the body)")
+    return float(np.median(width))
+
+
+def body_points(frames: FloatArray, width: float | None = None) -> FloatArray:
+    """Skeleton frames (T, 15, 3) → (T, 45) torso-relative coordinates in shoulder
+    widths: ``width`` (m), or by default the frames' own :func:`shoulder_width`; a
+    joint missing (NaN) in some frames is interpolated over time, one never seen stays
+    at the torso.
+
+    Raises ``ValueError`` for another shape, a ``width`` that is not a positive number,
+    or (without ``width``) when the shoulders are never both seen.
+    """
+    arr = np.asarray(frames, dtype=np.float64)
+    if width is None:
+        width = shoulder_width(arr)
+    elif arr.ndim != 3 or arr.shape[1:] != (15, 3):
+        raise ValueError(f"frames must have shape (T, 15, 3), got {arr.shape}")
+    if not (np.isfinite(width) and width > 0):
+        raise ValueError(f"width must be a positive number of metres, got {width}")
     torso = fill_nan_columns(arr[:, _TORSO, :])
     rel = (arr - torso[:, None, :]).reshape(arr.shape[0], -1)
-    return fill_nan_columns(rel) / float(np.median(width))
+    return fill_nan_columns(rel) / float(width)
 
 
 def arm_points(angles: FloatArray, columns: Sequence[str]) -> FloatArray:
@@ -100,8 +128,10 @@ def arm_points(angles: FloatArray, columns: Sequence[str]) -> FloatArray:
     return np.concatenate(out, axis=1) / (2.0 * SHOULDER_OFFSET_Y)
 
 
-def _prepared(demo: FloatArray, columns: Sequence[str] | None) -> FloatArray:
-    x = body_points(demo) if columns is None else arm_points(demo, columns)
+def _prepared(
+    demo: FloatArray, columns: Sequence[str] | None, width: float | None = None
+) -> FloatArray:
+    x = body_points(demo, width) if columns is None else arm_points(demo, columns)
     if x.shape[0] < 2:
         raise ValueError(f"a demonstration must have at least 2 frames, got {x.shape[0]}")
     if x.shape[0] > _MAX_FRAMES:  # linear resampling: the DTW is quadratic in length
@@ -116,16 +146,23 @@ def _scale(x: FloatArray) -> float:
 
 
 def dissimilarity(
-    a: FloatArray, b: FloatArray, *, columns: Sequence[str] | None = None
+    a: FloatArray,
+    b: FloatArray,
+    *,
+    columns: Sequence[str] | None = None,
+    width: float | None = None,
 ) -> float:
     """How differently two demonstrations move, after DTW alignment (see the module).
 
     ``a`` and ``b``: skeleton frames (T, 15, 3) (``columns=None``) or NAO joint angles
-    (T, len(columns)) in radians, any lengths T ≥ 2. Returns a float ≥ 0; repeats of
+    (T, len(columns)) in radians, any lengths T ≥ 2. Skeletons are scaled by ``width``
+    (m), by default the :func:`shoulder_width` of both. Returns a float ≥ 0; repeats of
     one movement are mostly below :data:`BODY_THRESHOLD` (skeletons) or
     :data:`ARM_THRESHOLD` (joint angles).
     """
-    x, y = _prepared(a, columns), _prepared(b, columns)
+    if columns is None and width is None:
+        width = shoulder_width(a, b)
+    x, y = _prepared(a, columns, width), _prepared(b, columns, width)
     psi = int(PSI * min(x.shape[0], y.shape[0]))
     path, _ = dtw_path(x, y, psi=psi)
     idx = np.asarray(path, dtype=np.int64)
@@ -138,12 +175,15 @@ def dissimilarities(
     demos: Sequence[FloatArray], *, columns: Sequence[str] | None = None
 ) -> FloatArray:
     """The symmetric (n, n) matrix of :func:`dissimilarity` between ``demos`` (0 on the
-    diagonal)."""
+    diagonal); skeletons all scaled by the :func:`shoulder_width` of all of them."""
     n = len(demos)
+    width = shoulder_width(*demos) if columns is None and n > 1 else None
     out = np.zeros((n, n))
     for i in range(n):
         for j in range(i + 1, n):
-            out[i, j] = out[j, i] = dissimilarity(demos[i], demos[j], columns=columns)
+            out[i, j] = out[j, i] = dissimilarity(
+                demos[i], demos[j], columns=columns, width=width
+            )
     return out
 
 

@@ -350,3 +350,27 @@ def test_the_first_demonstration_can_be_the_odd_one() -> None:
     assert r.speech.lines[-1] == ("demo_disagrees", {"n": 1})
     assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"] == [2, 1]
     assert len(r.machine.demos) == 2
+
+
+def test_two_takes_of_one_punch_agree_though_the_shoulders_are_read_apart() -> None:
+    """The Portuguese scenario's lesson on the machine: two 3-s takes of one punch, the
+    second with the shoulders read 12 % narrower (the skeleton fit's drift; the
+    scenario's takes differed by up to 15 %), both kept; a wave after them is not."""
+    r = rig(check_agreement=True, demos_to_learn=3)
+    to_imitate(r)
+    r.hear("learn this movement")
+    child = Body.from_height(1.2)
+    takes = [perform("punch", child, duration_s=3.0, style=7, rng=100 + rep)[1]
+             for rep in (0, 1)]
+    mid = 0.5 * (takes[1][:, 3] + takes[1][:, 6])
+    for j in (3, 6):
+        takes[1][:, j] = mid + 0.88 * (takes[1][:, j] - mid)
+    wave = perform("goodbye", child, duration_s=3.0, style=3, rng=102)[1]
+    for frames in (*takes, wave):
+        r.hear("start")
+        feed(r, frames)
+        r.hear("stop")
+    recorded = [e["n"] for e in r.emitter.events if e["kind"] == "demo_recorded"]
+    assert recorded == [1, 2]
+    assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"] == [3]
+    assert r.state == "listen" and len(r.machine.demos) == 2
