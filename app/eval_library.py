@@ -87,6 +87,12 @@ N_BOOTSTRAP: Final[int] = 2000
 
 Decision = Literal["known", "ask", "unknown"]
 Kind = Literal["library", "related", "different"]
+#: Which part of a trial a window is: the whole trial, or a recording as the daemon
+#: makes one (:func:`recording_window`).
+Window = Literal["trial", "recording"]
+#: Where a recording window starts in a trial (s): past the T-pose every Kinder-Gator
+#: trial begins with, as a child starts moving after "Show me!".
+RECORDING_START_S: Final[float] = 1.0
 
 
 def _about(entry: KinderGatorEntry) -> dict[str, Any]:
@@ -108,6 +114,17 @@ def kind_of(motion: str) -> Kind:
     if motion in KG_RELATED:
         return "related"
     return "different"
+
+
+def recording_window(times: NDArray[np.float64], seconds: float) -> NDArray[np.bool_]:
+    """The frames (mask over ``times`` (T,)) of a recording as the daemon makes one:
+    ``seconds`` (``fsm.record_seconds``) from :data:`RECORDING_START_S` into the trial,
+    or the whole trial when less than 2 s would be left."""
+    t = np.asarray(times, dtype=np.float64) - float(times[0])
+    keep = (t >= RECORDING_START_S) & (t < RECORDING_START_S + seconds)
+    if not keep.any() or t[keep][-1] - t[keep][0] < 2.0:
+        return np.ones(len(t), dtype=bool)
+    return np.asarray(keep)
 
 
 @dataclass(frozen=True)
@@ -361,6 +378,8 @@ class Described:
     features: NDArray[np.float64]
     #: what each of ``features`` is (the library's decision feature names)
     names: tuple[str, ...] = DECISION_FEATURES
+    #: the part of the trial described
+    window: Window = "trial"
 
 
 def describe_trials(
@@ -372,8 +391,8 @@ def describe_trials(
     progress: Callable[[int, int], None] | None = None,
 ) -> tuple[list[Described], str]:
     """Every Kinder-Gator trial under ``data`` (only ``participants`` if given) described
-    by the default library built as the daemon builds it, and the library's base
-    classifier key."""
+    by the default library built as the daemon builds it, twice — the whole trial, then
+    its :func:`recording_window` (``window``) — and the library's base classifier key."""
     from app.config import load_config
     from app.library import MovementLibrary
     from app.store import Store
@@ -394,15 +413,22 @@ def describe_trials(
             names = lib.decision_feature_names()
             for i, e in enumerate(entries):
                 rec = read_kinder_gator(e.path)
-                best, f = lib.describe(rec.frames, rec.times)
-                out.append(
-                    Described(
-                        **_about(e),
-                        best=best,
-                        features=np.asarray(f, dtype=np.float64),
-                        names=names,
-                    )
+                keep = recording_window(rec.times, cfg.fsm.record_seconds)
+                parts: tuple[tuple[Window, NDArray[np.bool_]], ...] = (
+                    ("trial", np.ones(len(rec.times), dtype=bool)),
+                    ("recording", keep),
                 )
+                for window, rows in parts:
+                    best, f = lib.describe(rec.frames[rows], rec.times[rows])
+                    out.append(
+                        Described(
+                            **_about(e),
+                            best=best,
+                            features=np.asarray(f, dtype=np.float64),
+                            names=names,
+                            window=window,
+                        )
+                    )
                 if progress is not None:
                     progress(i + 1, len(entries))
     return out, key
@@ -449,10 +475,13 @@ def answer(rule: DecisionRule, d: Described) -> Trial:
     )
 
 
-def cross_fitted_report(described: Sequence[Described]) -> LibraryReport:
-    """Each participant answered with a decision rule fitted on the other participants
-    only (leave one participant out): how the rule does on people it was not fitted on,
-    with nearly as many people to fit on as the shipped rule (fitted on all of them)."""
+def cross_fitted_report(
+    described: Sequence[Described], window: Window = "trial"
+) -> LibraryReport:
+    """Each participant's ``window`` descriptions answered with a decision rule fitted
+    on the other participants only (all their descriptions; leave one participant out):
+    how the rule does on people it was not fitted on, with nearly as many people to fit
+    on as the shipped rule (fitted on all of them)."""
     report = LibraryReport()
     people = sorted({d.participant for d in described})
     if len(people) < 2:
@@ -461,7 +490,11 @@ def cross_fitted_report(described: Sequence[Described]) -> LibraryReport:
         )
     for person in people:
         rule = fit_rule([d for d in described if d.participant != person])
-        report.trials.extend(answer(rule, d) for d in described if d.participant == person)
+        report.trials.extend(
+            answer(rule, d) for d in described if d.participant == person and d.window == window
+        )
+    if not report.trials:
+        raise ValueError(f"no {window} descriptions among the trials")
     _summarise_parts(report)
     return report
 
@@ -503,8 +536,10 @@ def fit_decision_rule(
         "fitted_on": {
             "dataset": "Kinder-Gator (shared copy)",
             "participants": sorted({d.participant for d in scored}),
-            "trials": len(scored),
-            "library_trials": sum(d.truth is not None for d in scored),
+            "trials": sum(d.window == "trial" for d in scored),
+            "library_trials": sum(d.truth is not None and d.window == "trial" for d in scored),
+            "windows": "each trial whole and as a recording (fsm.record_seconds from "
+            f"{RECORDING_START_S:g} s in)",
             "max_accept_other": FIT_MAX_ACCEPT_OTHER,
             "max_wrong_name": FIT_MAX_WRONG_NAME,
             "date": datetime.date.today().isoformat(),
@@ -517,15 +552,24 @@ def fit_decision_rule(
     return content
 
 
-def format_library_report(report: LibraryReport, cross_fitted: bool = False) -> str:
+def format_library_report(
+    report: LibraryReport, cross_fitted: bool = False, window: Window = "trial"
+) -> str:
     """The report as text: per part (tuning, held-out) and group. ``cross_fitted``: the
     report of :func:`cross_fitted_report` (each participant answered by a rule fitted
-    on the others), else the shipped library's own answers."""
+    on the others; ``window``: what it asked about), else the shipped library's own
+    answers."""
     if cross_fitted:
+        asked = (
+            "one trial, one window"
+            if window == "trial"
+            else "one recording per trial, as the daemon makes one, from "
+            f"{RECORDING_START_S:g} s in"
+        )
         head = (
-            "The shipped library's classifier on Kinder-Gator trials (one trial, one "
-            "window), each participant answered by the decision rule fitted on the other "
-            "participants: the rule on people it was not fitted on."
+            f"The shipped library's classifier on Kinder-Gator trials ({asked}), each "
+            "participant answered by the decision rule fitted on the other participants: "
+            "the rule on people it was not fitted on."
         )
     else:
         head = (

@@ -103,3 +103,35 @@ def test_rates_count_each_outcome() -> None:
     assert s.library["confirmed"].value == pytest.approx(0.25)
     assert s.library["wrong_name"].value == pytest.approx(0.25)
     assert s.different["accepted"].value == pytest.approx(0.5)
+
+
+def test_a_recording_window_is_the_daemons_seconds_past_the_t_pose() -> None:
+    times = 100.0 + np.arange(0, 7.0, 1 / 30)
+    keep = el.recording_window(times, 5.0)
+    t = times[keep] - times[0]
+    assert t[0] == pytest.approx(el.RECORDING_START_S, abs=1 / 30)
+    assert t[-1] == pytest.approx(el.RECORDING_START_S + 5.0, abs=1 / 30)
+    short = 100.0 + np.arange(0, 2.5, 1 / 30)  # less than 2 s would be left: all of it
+    assert el.recording_window(short, 5.0).all()
+
+
+def test_recordings_join_the_fit_and_are_answered_on_their_own(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import dataclasses
+
+    trials = _trials(np.random.default_rng(3))
+    both = trials + [dataclasses.replace(d, window="recording") for d in trials]
+    fitted_on: list[set[str]] = []
+    real_fit = el.fit_rule
+
+    def spy(described: list[el.Described]) -> object:
+        fitted_on.append({d.window for d in described})
+        return real_fit(described)
+
+    monkeypatch.setattr(el, "fit_rule", spy)
+    report = el.cross_fitted_report(both, window="recording")
+    assert fitted_on and all(f == {"trial", "recording"} for f in fitted_on)
+    assert len(report.trials) == len(trials)  # the recordings only
+    with pytest.raises(ValueError, match="no recording descriptions"):
+        el.cross_fitted_report(trials, window="recording")

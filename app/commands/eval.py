@@ -141,6 +141,7 @@ def _library(args: argparse.Namespace, data: Path) -> int:
                 file=sys.stderr,
             )
         crossed = eval_library.cross_fitted_report(described)
+        recorded = eval_library.cross_fitted_report(described, window="recording")
         overrides = (
             [f"library.decision_rule={Path(args.fit_decision).resolve()}"]
             if (args.fit_decision)
@@ -150,15 +151,22 @@ def _library(args: argparse.Namespace, data: Path) -> int:
     except ValueError as err:
         print(f"naomi eval: {err}", file=sys.stderr)
         return 2
-    crossed.setup_s, crossed.classify_ms = shipped.setup_s, shipped.classify_ms
+    for report in (crossed, recorded):
+        report.setup_s, report.classify_ms = shipped.setup_s, shipped.classify_ms
     print(eval_library.format_library_report(crossed, cross_fitted=True))
+    print()
+    print(eval_library.format_library_report(recorded, cross_fitted=True, window="recording"))
     print()
     print(eval_library.format_library_report(shipped))
     if args.plot:
         eval_library.plot_reliability(crossed.trials, args.plot)
         print(f"reliability diagram (cross-fitted answers) written to {args.plot}", file=sys.stderr)
     if args.json:
-        payload = {"cross_fitted": _jsonable(crossed), "shipped": _jsonable(shipped)}
+        payload = {
+            "cross_fitted": _jsonable(crossed),
+            "cross_fitted_recording": _jsonable(recorded),
+            "shipped": _jsonable(shipped),
+        }
         Path(args.json).write_text(json.dumps(payload, indent=1))
     return 0
 
