@@ -37,19 +37,26 @@ def _trials(rng: np.random.Generator) -> list[el.Described]:
     return out
 
 
+def _spy_on_fits(monkeypatch: pytest.MonkeyPatch) -> list[list[el.Described]]:
+    """What each decision rule fitted from here on was fitted on."""
+    fits: list[list[el.Described]] = []
+    real_fit = el.fit_rule
+
+    def spy(described: list[el.Described]) -> object:
+        fits.append(list(described))
+        return real_fit(described)
+
+    monkeypatch.setattr(el, "fit_rule", spy)
+    return fits
+
+
 def test_each_participant_is_answered_by_a_rule_fitted_on_the_others(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     trials = _trials(np.random.default_rng(0))
-    fitted_on: list[set[str]] = []
-    real_fit = el.fit_rule
-
-    def spy(described: list[el.Described]) -> object:
-        fitted_on.append({d.participant for d in described})
-        return real_fit(described)
-
-    monkeypatch.setattr(el, "fit_rule", spy)
+    fits = _spy_on_fits(monkeypatch)
     report = el.cross_fitted_report(trials)
+    fitted_on = [{d.participant for d in fit} for fit in fits]
     people = {d.participant for d in trials}
     assert len(fitted_on) == len(people) == 12
     left_out = [people - f for f in fitted_on]  # one person each time, each person once
@@ -122,15 +129,9 @@ def test_recordings_join_the_fit_and_are_answered_on_their_own(
 
     trials = _trials(np.random.default_rng(3))
     both = trials + [dataclasses.replace(d, window="recording") for d in trials]
-    fitted_on: list[set[str]] = []
-    real_fit = el.fit_rule
-
-    def spy(described: list[el.Described]) -> object:
-        fitted_on.append({d.window for d in described})
-        return real_fit(described)
-
-    monkeypatch.setattr(el, "fit_rule", spy)
+    fits = _spy_on_fits(monkeypatch)
     report = el.cross_fitted_report(both, window="recording")
+    fitted_on = [{d.window for d in fit} for fit in fits]
     assert fitted_on and all(f == {"trial", "recording"} for f in fitted_on)
     assert len(report.trials) == len(trials)  # the recordings only
     with pytest.raises(ValueError, match="no recording descriptions"):
