@@ -475,28 +475,37 @@ def answer(rule: DecisionRule, d: Described) -> Trial:
     )
 
 
-def cross_fitted_report(
-    described: Sequence[Described], window: Window = "trial"
-) -> LibraryReport:
-    """Each participant's ``window`` descriptions answered with a decision rule fitted
-    on the other participants only (all their descriptions; leave one participant out):
-    how the rule does on people it was not fitted on, with nearly as many people to fit
-    on as the shipped rule (fitted on all of them)."""
-    report = LibraryReport()
+def cross_fitted_reports(
+    described: Sequence[Described], windows: Sequence[Window] = ("trial", "recording")
+) -> dict[Window, LibraryReport]:
+    """Each participant's descriptions of each of ``windows`` answered with a decision
+    rule fitted on the other participants only (all their descriptions; leave one
+    participant out, one rule per participant for every window): how the rule does on
+    people it was not fitted on, with nearly as many people to fit on as the shipped
+    rule (fitted on all of them). One report per window."""
     people = sorted({d.participant for d in described})
     if len(people) < 2:
         raise ValueError(
             f"cross-fitting needs the trials of at least two participants, got {people}"
         )
+    reports: dict[Window, LibraryReport] = {w: LibraryReport() for w in windows}
     for person in people:
         rule = fit_rule([d for d in described if d.participant != person])
-        report.trials.extend(
-            answer(rule, d) for d in described if d.participant == person and d.window == window
-        )
-    if not report.trials:
-        raise ValueError(f"no {window} descriptions among the trials")
-    _summarise_parts(report)
-    return report
+        for d in described:
+            if d.participant == person and d.window in reports:
+                reports[d.window].trials.append(answer(rule, d))
+    for window, report in reports.items():
+        if not report.trials:
+            raise ValueError(f"no {window} descriptions among the trials")
+        _summarise_parts(report)
+    return reports
+
+
+def cross_fitted_report(
+    described: Sequence[Described], window: Window = "trial"
+) -> LibraryReport:
+    """:func:`cross_fitted_reports` of one window."""
+    return cross_fitted_reports(described, (window,))[window]
 
 
 def fit_decision_rule(

@@ -140,8 +140,8 @@ def _library(args: argparse.Namespace, data: Path) -> int:
                 f"ask from P(right) {rule['ask_at']:.2f}, name from {rule['known_at']:.2f})",
                 file=sys.stderr,
             )
-        crossed = eval_library.cross_fitted_report(described)
-        recorded = eval_library.cross_fitted_report(described, window="recording")
+        reports = eval_library.cross_fitted_reports(described)
+        crossed, recorded = reports["trial"], reports["recording"]
         overrides = (
             [f"library.decision_rule={Path(args.fit_decision).resolve()}"]
             if (args.fit_decision)
