@@ -9,7 +9,8 @@ pairs of *different* movements. The dissimilarity of every pair is computed in b
 space and, retargeted to NAO's arm angles, in joint space. On the calibration people
 (seeds 0-…) the threshold is the smallest that rejects at most 1 % of the same pairs
 (:data:`MAX_REJECTED`); on held-out people (other seeds) the error rates of the shipped
-thresholds are measured.
+thresholds are measured. The shipped skeleton threshold itself is chosen on real
+repeats (``bench/agreement_real.py``); for it, this bench's choice is information.
 
     .venv/bin/python bench/agreement.py            # one result line
     .venv/bin/python bench/agreement.py --verbose  # distributions and the chosen values

@@ -25,10 +25,10 @@ nobody moved them); NAO joint angles (T, D) from
 kinesthetic teaching become the robot's elbow, wrist and hand positions by forward
 kinematics, scaled by NAO's shoulder width (:func:`arm_points`), which ignores the
 angles that do not move the arm (an elbow's yaw while it is straight). The thresholds
-:data:`BODY_THRESHOLD` and :data:`ARM_THRESHOLD` were chosen on synthetic repeats of
-one movement versus pairs of different movements, performed by synthetic people and,
-for the arm, retargeted to NAO (``bench/agreement.py``; the numbers are in
-``docs/agreement.md``).
+:data:`BODY_THRESHOLD` was chosen on real repeats: MSR Action3D's adults doing one
+action two or three times (``bench/agreement_real.py``); :data:`ARM_THRESHOLD` on
+synthetic repeats of one movement versus pairs of different movements, retargeted to
+NAO (``bench/agreement.py``). The numbers are in ``docs/agreement.md``.
 """
 
 from __future__ import annotations
@@ -50,9 +50,10 @@ _TORSO, _LEFT_SHOULDER, _RIGHT_SHOULDER = 2, 3, 6
 #: Smallest motion scale, in shoulder widths: a demonstration that hardly moves is
 #: compared against this instead of against its own sensor noise.
 FLOOR: Final[float] = 0.15
-#: Dissimilarity above which two skeleton demonstrations show different movements
-#: (chosen by bench/agreement.py, see docs/agreement.md).
-BODY_THRESHOLD: Final[float] = 0.72
+#: Dissimilarity above which two skeleton demonstrations show different movements: the
+#: smallest that turns down at most 5 % of real people's repeats of one action
+#: (bench/agreement_real.py, calibration subjects; see docs/agreement.md).
+BODY_THRESHOLD: Final[float] = 0.87
 #: The same for kinesthetic (NAO joint-angle) demonstrations.
 ARM_THRESHOLD: Final[float] = 1.51
 #: Fraction of the shorter demonstration that may be left unmatched at either end

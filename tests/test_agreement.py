@@ -45,14 +45,14 @@ def test_a_take_whose_shoulders_are_read_narrower_still_agrees() -> None:
     assert agreement.dissimilarity(a, narrow) == pytest.approx(plain, abs=0.05)
     assert agreement.outlier([a, narrow]) is None
     # … and another movement is still told apart
-    odd = take("goodbye", 2, 3)
+    odd = take("raise_arms", 2, 3)
     assert agreement.outlier([a, narrow, shoulders_read(odd, 1.1)]) == 2
     assert agreement.dissimilarity(narrow, odd) > 1.5 * agreement.BODY_THRESHOLD
 
 
 def test_the_demonstrations_compared_share_one_shoulder_width() -> None:
     demos = [take("punch", 0, 7), shoulders_read(take("punch", 1, 7), 0.9),
-             take("goodbye", 2, 3)]
+             take("raise_arms", 2, 3)]
     width = agreement.shoulder_width(*demos)
     every = np.concatenate([np.linalg.norm(d[:, 3] - d[:, 6], axis=1) for d in demos])
     assert width == pytest.approx(float(np.median(every)))

@@ -669,7 +669,7 @@ def test_a_lesson_in_portuguese_with_an_odd_demonstration_waits_for_its_accented
     c.say("aprende este movimento", lang="pt")
     c.wait_state("listen", WAIT, m)
     for n, (movement, style) in enumerate(
-        [("punch", 7), ("punch", 7), ("goodbye", 3), ("punch", 7)], start=1
+        [("punch", 7), ("punch", 7), ("raise_arms", 3), ("punch", 7)], start=1
     ):
         k = c.mark()
         c.say("começa", lang="pt")
