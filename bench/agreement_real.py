@@ -15,8 +15,16 @@ are measured. A sequence without any tracked joint is skipped (MSR has a few).
 
     .venv/bin/python bench/agreement_real.py            # one result line
     .venv/bin/python bench/agreement_real.py --verbose  # distributions as well
+    .venv/bin/python bench/agreement_real.py --quantiles  # other quantiles than the median
 
-Prints ONE line: the shipped threshold, the calibration choice, held-out error rates.
+``--quantiles`` also scores every pair under each of :data:`QUANTILES` (the
+``quantile`` of :func:`models.agreement.dissimilarity`) and prints, for each, the ROC
+AUC of same against different pairs on the calibration subjects and on the held-out
+ones, with the threshold the rule above would give it. (The median is kept although
+the 70th percentile scores higher here: docs/agreement.md.)
+
+Prints ONE line (last): the shipped threshold, the calibration choice, held-out error
+rates.
 """
 
 from __future__ import annotations
@@ -41,6 +49,8 @@ from models.datasets import DatasetError, list_msr_action3d, read_msr_action3d  
 #: cerebral palsy to repeat a movement that was right costs effort and patience; with
 #: three demonstrations, about one lesson in ten then asks for a fourth.
 MAX_REJECTED = 0.05
+#: The quantiles of the matched frames' distances compared by ``--quantiles``.
+QUANTILES = (0.5, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9)
 CALIBRATION_SUBJECTS = (1, 3, 5, 7, 9)
 HELD_OUT_SUBJECTS = (2, 4, 6, 8, 10)
 
@@ -57,23 +67,57 @@ def load(root: Path) -> dict[tuple[int, int], list[np.ndarray]]:
 
 
 def pairs(
-    seqs: dict[tuple[int, int], list[np.ndarray]], subjects: tuple[int, ...]
+    seqs: dict[tuple[int, int], list[np.ndarray]],
+    subjects: tuple[int, ...],
+    quantile: float = agreement.QUANTILE,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Dissimilarities of the same pairs and of the different pairs of ``subjects``."""
+    """Dissimilarities (at ``quantile``) of the same pairs and of the different pairs
+    of ``subjects``."""
     same, diff = [], []
     for s in subjects:
         actions = sorted(a for q, a in seqs if q == s)
         for a in actions:
             reps = itertools.combinations(seqs[(s, a)], 2)
-            same += [agreement.dissimilarity(x, y) for x, y in reps]
+            same += [agreement.dissimilarity(x, y, quantile=quantile) for x, y in reps]
         for a, b in itertools.combinations(actions, 2):
-            diff.append(agreement.dissimilarity(seqs[(s, a)][0], seqs[(s, b)][0]))
+            x, y = seqs[(s, a)][0], seqs[(s, b)][0]
+            diff.append(agreement.dissimilarity(x, y, quantile=quantile))
     return np.array(same), np.array(diff)
+
+
+def threshold_for(same: np.ndarray) -> float:
+    """The smallest threshold (to 0.01) that rejects at most :data:`MAX_REJECTED` of
+    the ``same`` pairs."""
+    return float(np.ceil(np.quantile(same, 1.0 - MAX_REJECTED) * 100.0) / 100.0)
+
+
+def auc(same: np.ndarray, diff: np.ndarray) -> float:
+    """ROC AUC of the dissimilarity telling different pairs from same pairs."""
+    from sklearn.metrics import roc_auc_score
+
+    truth = np.r_[np.zeros(len(same)), np.ones(len(diff))]
+    return float(roc_auc_score(truth, np.r_[same, diff]))
+
+
+def compare_quantiles(seqs: dict[tuple[int, int], list[np.ndarray]]) -> None:
+    """Print, for each of :data:`QUANTILES`, the calibration and held-out ROC AUC and
+    the threshold the calibration rule gives it."""
+    for q in QUANTILES:
+        cs, cd = pairs(seqs, CALIBRATION_SUBJECTS, q)
+        hs, hd = pairs(seqs, HELD_OUT_SUBJECTS, q)
+        t = threshold_for(cs)
+        print(
+            f"quantile {q:.2f}{' (shipped)' if q == agreement.QUANTILE else ''}: "
+            f"calibration AUC {auc(cs, cd):.3f}, held-out AUC {auc(hs, hd):.3f}; "
+            f"threshold {t:.2f}: held-out same rejected {100 * np.mean(hs > t):.1f} %, "
+            f"different accepted {100 * np.mean(hd <= t):.1f} %"
+        )
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--verbose", action="store_true")
+    p.add_argument("--quantiles", action="store_true", help="compare the measure's quantiles")
     args = p.parse_args()
     data = Path(os.environ.get("NAOMI_SHARED_DATA", ROOT.parent / "shared" / "data"))
     t0 = time.perf_counter()
@@ -83,7 +127,7 @@ def main() -> int:
         return 1
     cs, cd = pairs(seqs, CALIBRATION_SUBJECTS)
     hs, hd = pairs(seqs, HELD_OUT_SUBJECTS)
-    chosen = float(np.ceil(np.quantile(cs, 1.0 - MAX_REJECTED) * 100.0) / 100.0)
+    chosen = threshold_for(cs)
     shipped = agreement.BODY_THRESHOLD
     if args.verbose:
         q = [5, 25, 50, 75, 95]
@@ -101,6 +145,8 @@ def main() -> int:
                 f"threshold {t:.2f}: held-out same rejected {100 * np.mean(hs > t):.1f} %, "
                 f"different accepted {100 * np.mean(hd <= t):.1f} %"
             )
+    if args.quantiles:
+        compare_quantiles(seqs)
     print(
         f"agreement on real repeats (MSR Action3D): body threshold {shipped} (calibration "
         f"choice {chosen:.2f}, rejects <= {100 * MAX_REJECTED:.0f} % of {len(cs)} same "

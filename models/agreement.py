@@ -12,7 +12,11 @@ mean posture (how far the movement travels), and the path may leave a tenth of e
 demonstration unmatched at its start and end (:data:`PSI`). The median, not the mean,
 lets a stretch that only one of them has (a pause, a late "stop") count for little.
 Repeats of one movement score low whatever their speed or timing; different movements
-score high.
+score high. The median (:data:`QUANTILE`) also lets one demonstration hold more
+repetitions of a movement than another, or be cut short, which a higher quantile does
+not; the price is that it ignores what happens in fewer than half of the matched
+frames, so short takes that share a long reach out and back near rest look alike
+(docs/agreement.md: a bow among punches).
 
 Both kinds of demonstration are compared as body points in shoulder widths, so one
 threshold serves both: skeleton frames (T, 15, 3) are made torso-relative and scaled by
@@ -56,6 +60,11 @@ FLOOR: Final[float] = 0.15
 BODY_THRESHOLD: Final[float] = 0.87
 #: The same for kinesthetic (NAO joint-angle) demonstrations.
 ARM_THRESHOLD: Final[float] = 1.51
+#: The quantile of the matched frames' distances that is measured: the median. The
+#: 70th percentile separates real repeats from different actions better on MSR
+#: Action3D's calibration subjects but turns down a demonstration with fewer
+#: repetitions than the others, or cut short (docs/agreement.md).
+QUANTILE: Final[float] = 0.5
 #: Fraction of the shorter demonstration that may be left unmatched at either end
 #: (psi-relaxed DTW): where a person says "start" and "stop" within the movement is
 #: arbitrary.
@@ -152,22 +161,27 @@ def dissimilarity(
     *,
     columns: Sequence[str] | None = None,
     width: float | None = None,
+    quantile: float = QUANTILE,
 ) -> float:
     """How differently two demonstrations move, after DTW alignment (see the module).
 
     ``a`` and ``b``: skeleton frames (T, 15, 3) (``columns=None``) or NAO joint angles
     (T, len(columns)) in radians, any lengths T ≥ 2. Skeletons are scaled by ``width``
-    (m), by default the :func:`shoulder_width` of both. Returns a float ≥ 0; repeats of
+    (m), by default the :func:`shoulder_width` of both. ``quantile`` (in [0, 1]) of the
+    matched frames' distances is the one measured (the thresholds are for
+    :data:`QUANTILE`; another is for comparing measures). Returns a float ≥ 0; repeats of
     one movement are mostly below :data:`BODY_THRESHOLD` (skeletons) or
     :data:`ARM_THRESHOLD` (joint angles).
     """
+    if not 0.0 <= quantile <= 1.0:
+        raise ValueError(f"quantile must be in [0, 1], got {quantile}")
     if columns is None and width is None:
         width = shoulder_width(a, b)
     x, y = _prepared(a, columns, width), _prepared(b, columns, width)
     psi = int(PSI * min(x.shape[0], y.shape[0]))
     path, _ = dtw_path(x, y, psi=psi)
     idx = np.asarray(path, dtype=np.int64)
-    typical = float(np.median(np.linalg.norm(x[idx[:, 0]] - y[idx[:, 1]], axis=1)))
+    typical = float(np.quantile(np.linalg.norm(x[idx[:, 0]] - y[idx[:, 1]], axis=1), quantile))
     scale = max(FLOOR, float(np.sqrt(0.5 * (_scale(x) ** 2 + _scale(y) ** 2))))
     return typical / scale
 

@@ -50,6 +50,32 @@ def test_a_take_whose_shoulders_are_read_narrower_still_agrees() -> None:
     assert agreement.dissimilarity(narrow, odd) > 1.5 * agreement.BODY_THRESHOLD
 
 
+@pytest.mark.parametrize(("movement", "style"), [("punch", 7), ("goodbye", 3)])
+def test_more_repetitions_or_a_demonstration_cut_short_still_agree(
+    movement: str, style: int
+) -> None:
+    """Where a child says "start" and "stop" decides how many repetitions a
+    demonstration holds: one twice as long as the others, or one cut short at 60 %,
+    still shows the same movement (the 70th percentile of the matched frames'
+    distances scored the cut punch 1.54, docs/agreement.md)."""
+    a, b = take(movement, 0, style), take(movement, 1, style)
+    _, longer = perform(
+        movement, Body.from_height(1.2), duration_s=6.0, style=style, rng=102
+    )
+    cut = b[: int(0.6 * len(b))]
+    for other in (longer, cut):
+        assert agreement.dissimilarity(a, other) < agreement.BODY_THRESHOLD
+    assert agreement.outlier([a, b, longer]) is None
+    assert agreement.outlier([a, longer, cut]) is None
+    assert agreement.outlier([a, cut]) is None
+
+
+def test_a_quantile_outside_zero_to_one_is_refused_by_name() -> None:
+    a, b = take("punch", 0, 7), take("punch", 1, 7)
+    with pytest.raises(ValueError, match="quantile"):
+        agreement.dissimilarity(a, b, quantile=1.5)
+
+
 def test_the_demonstrations_compared_share_one_shoulder_width() -> None:
     demos = [take("punch", 0, 7), shoulders_read(take("punch", 1, 7), 0.9),
              take("raise_arms", 2, 3)]
