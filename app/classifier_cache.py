@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from models.npy import load_npz
+
 log = logging.getLogger(__name__)
 
 #: The code that makes the base classifier's training windows (the synthetic people,
@@ -114,8 +116,7 @@ class ClassifierCache:
         if not path.is_file():
             return None
         try:
-            with np.load(path, allow_pickle=False) as data:
-                return MovementClassifier.from_arrays(dict(data))
+            return MovementClassifier.from_arrays(load_npz(path))
         except (OSError, ValueError, KeyError) as err:
             log.warning("classifier cache %s unusable (%s); it will be rebuilt", path, err)
             return None

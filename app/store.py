@@ -85,6 +85,7 @@ from adapters.base import NaomiError
 from adapters.messages import validate_child_id
 from fsm.commands import validate_name
 from models.nao import JOINTS as NAO_JOINTS
+from models.npy import load_npy
 
 # --------------------------------------------------------------------------- constants
 
@@ -305,7 +306,7 @@ def decode_array(blob: bytes, what: str = "array") -> NDArray[Any]:
     if not data.startswith(b"\x93NUMPY"):
         raise ValueError(f"{what}: not .npy data")
     try:
-        arr = np.load(io.BytesIO(data), allow_pickle=False)
+        arr = load_npy(data)
     except (ValueError, OSError, EOFError) as err:
         raise ValueError(f"{what}: cannot decode .npy data ({err})") from err
     if not isinstance(arr, np.ndarray):

@@ -54,6 +54,7 @@ from numpy.typing import NDArray
 from models.body import FloatArray
 from models.dbmm import DbmmMixture
 from models.features import FEATURES_VERSION, moving_pose_size
+from models.npy import load_npz
 from models.recognition.answer import (
     ABSENT_CLASS,
     DECISION_FEATURES,
@@ -1121,8 +1122,7 @@ class MovementClassifier:
     @classmethod
     def load(cls, path: str | Path) -> MovementClassifier:
         """Read a classifier written by :meth:`save` (refuses pickled content)."""
-        with np.load(Path(path), allow_pickle=False) as data:
-            return cls.from_arrays({k: data[k] for k in data.files})
+        return cls.from_arrays(load_npz(path))
 
 
 class _Prefixed(dict[str, NDArray[np.generic]]):
