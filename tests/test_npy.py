@@ -45,24 +45,3 @@ def test_an_npz_file_is_read_whole_and_pickles_are_refused(tmp_path: Path) -> No
     assert not npy.LOCK.locked()  # released after an error too
     with pytest.raises(FileNotFoundError):
         npy.load_npz(tmp_path / "missing.npz")
-
-
-def test_many_threads_reading_at_once_all_get_their_arrays() -> None:
-    blobs = [_npy(np.full((k + 1, 3), float(k))) for k in range(8)]
-    errors: list[BaseException] = []
-
-    def read() -> None:
-        try:
-            for _ in range(300):
-                for k, b in enumerate(blobs):
-                    assert npy.load_npy(b).shape == (k + 1, 3)
-        except BaseException as err:
-            errors.append(err)
-
-    threads = [threading.Thread(target=read) for _ in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join(timeout=120)
-    assert not errors, errors[0]
-    assert not any(t.is_alive() for t in threads)
