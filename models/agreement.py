@@ -60,6 +60,12 @@ FLOOR: Final[float] = 0.15
 BODY_THRESHOLD: Final[float] = 0.87
 #: The same for kinesthetic (NAO joint-angle) demonstrations.
 ARM_THRESHOLD: Final[float] = 1.51
+#: With three or more demonstrations, how many times further from the others than they
+#: are from each other the odd one must be (as well as above the threshold): real
+#: children's repeats differ from each other by about the threshold, so a fixed
+#: threshold alone turns down one after another (chosen on the Kinder-Gator tuning
+#: participants' lessons, docs/agreement.md "A child's own looseness").
+RELATIVE: Final[float] = 1.4
 #: The quantile of the matched frames' distances that is measured: the median. The
 #: 70th percentile separates real repeats from different actions better on MSR
 #: Action3D's calibration subjects but turns down a demonstration with fewer
@@ -202,6 +208,33 @@ def dissimilarities(
     return out
 
 
+def odd_one(d: FloatArray, threshold: float, relative: float = RELATIVE) -> int | None:
+    """The index of the odd demonstration from the (n, n) matrix ``d`` of their
+    dissimilarities, or None.
+
+    Of two, the second if they are more than ``threshold`` apart (one cannot tell which
+    is right). Of more, the one with the largest median dissimilarity to the others, if
+    that is above ``threshold`` and more than ``relative`` times the median
+    dissimilarity among the others: a child whose repeats all differ by about as much
+    as the odd one differs from them shows one movement loosely, not two movements.
+
+    Raises ``ValueError`` unless ``d`` is square.
+    """
+    d = np.asarray(d, dtype=np.float64)
+    if d.ndim != 2 or d.shape[0] != d.shape[1]:
+        raise ValueError(f"dissimilarities must be a square (n, n) matrix, got {d.shape}")
+    n = d.shape[0]
+    if n < 2:
+        return None
+    if n == 2:
+        return 1 if d[0, 1] > threshold else None
+    score = np.array([np.median(np.delete(d[i], i)) for i in range(n)])
+    worst = int(np.argmax(score))
+    rest = np.delete(np.delete(d, worst, axis=0), worst, axis=1)
+    among = float(np.median(rest[np.triu_indices(n - 1, 1)]))
+    return worst if score[worst] > max(threshold, relative * among) else None
+
+
 def outlier(
     demos: Sequence[FloatArray],
     *,
@@ -211,19 +244,12 @@ def outlier(
     """The index of a demonstration that does not show the others' movement, or None.
 
     ``demos``: skeleton frames (T_i, 15, 3) each, or joint angles (T_i, len(columns)).
-    With two demonstrations that disagree the second (the newer) is the outlier: one
-    cannot tell which is right, and the person is asked for another. With more, the one
-    with the largest median dissimilarity to the others, if that is above ``threshold``
-    (default :data:`BODY_THRESHOLD`, or :data:`ARM_THRESHOLD` with ``columns``).
+    Judged by :func:`odd_one` on their :func:`dissimilarities`, at ``threshold``
+    (default :data:`BODY_THRESHOLD`, or :data:`ARM_THRESHOLD` with ``columns``) and
+    :data:`RELATIVE`.
     """
-    n = len(demos)
-    if n < 2:
+    if len(demos) < 2:
         return None
     if threshold is None:
         threshold = BODY_THRESHOLD if columns is None else ARM_THRESHOLD
-    d = dissimilarities(demos, columns=columns)
-    if n == 2:
-        return 1 if d[0, 1] > threshold else None
-    score = np.array([np.median(np.delete(d[i], i)) for i in range(n)])
-    worst = int(np.argmax(score))
-    return worst if score[worst] > threshold else None
+    return odd_one(dissimilarities(demos, columns=columns), threshold)

@@ -118,3 +118,50 @@ def test_body_points_scale_by_the_width_given_and_reject_bad_input() -> None:
         agreement.body_points(blind)
     # with the lesson's width, a take whose shoulders were never seen is still compared
     assert np.isfinite(agreement.dissimilarity(a, blind, width=w))
+
+
+def loose(n: int, apart: float) -> Frames:
+    """A dissimilarity matrix of ``n`` demonstrations all ``apart`` from each other."""
+    d = np.full((n, n), apart)
+    np.fill_diagonal(d, 0.0)
+    return d
+
+
+def test_three_demonstrations_as_unlike_each_other_all_agree() -> None:
+    """A child whose every demonstration differs from the others about as much as they
+    differ among themselves (real children's repeats score about 1.0, above the
+    threshold, docs/agreement.md) is not asked again and again: with three or more,
+    the odd one must also stand out from how the others differ."""
+    t = agreement.BODY_THRESHOLD
+    d = loose(3, 1.0)
+    d[0, 2] = d[2, 0] = 1.1
+    assert agreement.odd_one(d, t) is None
+    assert agreement.odd_one(loose(4, 1.2), t) is None
+    # two demonstrations cannot tell how unlike this child's repeats are: still judged
+    assert agreement.odd_one(loose(2, 1.0), t) == 1
+
+
+def test_the_one_that_stands_out_is_still_the_odd_one() -> None:
+    t = agreement.BODY_THRESHOLD
+    # the others close together: the absolute threshold decides, as before
+    d = loose(3, 0.3)
+    d[0, 2] = d[2, 0] = d[1, 2] = d[2, 1] = 0.95
+    assert agreement.odd_one(d, t) == 2
+    # a loose child's other movement, well beyond how their repeats differ
+    d = loose(3, 1.0)
+    d[0, 1] = d[1, 0] = d[0, 2] = d[2, 0] = agreement.RELATIVE * 1.0 + 0.2
+    assert agreement.odd_one(d, t) == 0
+    # under the threshold nothing is odd, however it stands out
+    d = loose(3, 0.1)
+    d[1, 2] = d[2, 1] = d[0, 1] = d[1, 0] = 0.8
+    assert agreement.odd_one(d, t) is None
+    # one of four
+    d = loose(4, 1.0)
+    for j in (0, 1, 2):
+        d[3, j] = d[j, 3] = 1.6
+    assert agreement.odd_one(d, t) == 3
+
+
+def test_a_dissimilarity_matrix_that_is_not_square_is_refused_by_name() -> None:
+    with pytest.raises(ValueError, match="square"):
+        agreement.odd_one(np.zeros((2, 3)), agreement.BODY_THRESHOLD)

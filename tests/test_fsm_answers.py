@@ -14,6 +14,7 @@ from fsm.commands import parse
 from fsm.fakes import simple_motion
 from fsm.interfaces import Classification
 from fsm.machine import Frame, RobotLink
+from models import agreement
 from models.body import array_to_frame
 from models.human import Body, perform
 from tests.fsm_helpers import Rig, answer, rig
@@ -350,6 +351,34 @@ def test_the_first_demonstration_can_be_the_odd_one() -> None:
     assert r.speech.lines[-1] == ("demo_disagrees", {"n": 1})
     assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"] == [2, 1]
     assert len(r.machine.demos) == 2
+
+
+def test_a_child_whose_every_take_differs_as_much_is_asked_again_only_once(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Real children's repeats of one movement differ by about the agreement threshold
+    (docs/agreement.md). Every take here is 1.0 from every other, above the threshold:
+    the second is left out (two cannot tell the child's looseness), the third is judged
+    against how the first two differ, and the lesson goes on; before, it was left out
+    too, and so was each one after it."""
+    def every_take_apart(demos: Any, *, columns: Any = None) -> np.ndarray[Any, Any]:
+        d = np.full((len(demos), len(demos)), 1.0)
+        np.fill_diagonal(d, 0.0)
+        return d
+
+    monkeypatch.setattr(agreement, "dissimilarities", every_take_apart)
+    r = rig(check_agreement=True, demos_to_learn=3)
+    to_imitate(r)
+    r.hear("learn this movement")
+    for rep in range(4):
+        r.hear("start")
+        feed(r, demo("goodbye", rep))
+        r.hear("stop")
+    assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"] == [2]
+    assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_recorded"] == [1, 2, 3]
+    r.hear("call it wave")
+    assert r.state == "reproduce", r.emitter.path()
+    assert len(r.library.learned[0][1]) == 3
 
 
 def test_two_takes_of_one_punch_agree_though_the_shoulders_are_read_apart() -> None:
