@@ -271,6 +271,8 @@ class Interaction:
         self.demos: list[Demo] = []
         self._last_demo_ok = False
         self._odd: int | None = None  # set by _agrees
+        # the last trigger's agreement: (its event, agrees, _odd); see _agrees_once
+        self._agreement: tuple[EventData, bool, int | None] | None = None
         self._odd_number = 0  # the odd one's number, as said
         self._aside: Demo | None = None  # the last demonstration left out
         # classification, learning, naming, reproduction
@@ -693,12 +695,46 @@ class Interaction:
         nothing to compare it with); see :meth:`_agrees`."""
         if not self._window_demo_ok():
             return True
-        return self._agrees(np.stack(self._window), None)
+        return self._agrees_once(event, lambda: np.stack(self._window), None)
 
     def touch_demo_agrees(self, event: EventData | None = None) -> bool:
         if not self._touch_demo_ok():
             return True
-        return self._agrees(np.asarray(self._touch, dtype=np.float64), KINESTHETIC_JOINTS)
+        return self._agrees_once(
+            event, lambda: np.asarray(self._touch, dtype=np.float64), KINESTHETIC_JOINTS
+        )
+
+    def window_demo_odd_left_out_completes(self, event: EventData | None = None) -> bool:
+        """The demonstration being recorded disagrees because a kept one is the odd one,
+        and without that one there are enough to learn from."""
+        return not self.window_demo_agrees(event) and self._odd_left_out_completes()
+
+    def touch_demo_odd_left_out_completes(self, event: EventData | None = None) -> bool:
+        return not self.touch_demo_agrees(event) and self._odd_left_out_completes()
+
+    def _odd_left_out_completes(self) -> bool:
+        # leaving out kept demonstration _odd keeps the others, the one left out before
+        # (if any) and the new one
+        if self._odd is None or self._odd < 0:
+            return False
+        kept = len(self.demos) + int(self._aside is not None)
+        return kept >= self.options.demos_to_learn
+
+    def _agrees_once(
+        self,
+        event: EventData | None,
+        candidate: Callable[[], np.ndarray[Any, Any]],
+        columns: Sequence[str] | None,
+    ) -> bool:
+        """:meth:`_agrees`, computed once per trigger: the table's transitions of one
+        trigger all ask (the same ``event``), and the comparison takes milliseconds."""
+        memo = self._agreement
+        if event is not None and memo is not None and memo[0] is event:
+            self._odd = memo[2]
+            return memo[1]
+        agrees = self._agrees(candidate(), columns)
+        self._agreement = (event, agrees, self._odd) if event is not None else None
+        return agrees
 
     def _agrees(self, candidate: np.ndarray[Any, Any], columns: Sequence[str] | None) -> bool:
         """Compare the new demonstration with the kept ones and the last one left out
@@ -1210,6 +1246,9 @@ class Interaction:
 
     def say_demo_disagrees(self, event: EventData) -> None:
         self.say("demo_disagrees", n=self._odd_number)
+
+    def say_demo_left_out(self, event: EventData) -> None:
+        self.say("demo_left_out", n=self._odd_number)
 
     def say_show_unknown(self, event: EventData) -> None:
         self.say("show_unknown", movement=_display(str(event.kwargs.get("spoken") or "")))

@@ -188,7 +188,15 @@ TRANSITIONS: Final[list[Transition]] = [
     {"trigger": "yes", "source": "listen", "dest": None, "after": "say_teach_intro"},
     *_back("no", "listen", after="say_cancelled"),
     {"trigger": "start", "source": "listen", "dest": "record_demo"},
-    # a demonstration unlike the others is dropped and another asked for
+    # a demonstration unlike the others is dropped and another asked for; when the odd
+    # one was a kept one and enough are left without it, they are learned
+    {
+        "trigger": ["stop", "done"],
+        "source": "record_demo",
+        "dest": "learn",
+        "conditions": "window_demo_odd_left_out_completes",
+        "before": ["drop_disagreeing_demo", "say_demo_left_out"],
+    },
     {
         "trigger": ["stop", "done"],
         "source": "record_demo",
@@ -233,6 +241,13 @@ TRANSITIONS: Final[list[Transition]] = [
         "dest": "kinesthetic",
         "conditions": "robot_ready",
         "before": "forget_demos",
+    },
+    {
+        "trigger": ["stop", "done"],
+        "source": "kinesthetic",
+        "dest": "learn",
+        "conditions": "touch_demo_odd_left_out_completes",
+        "before": ["drop_disagreeing_demo", "say_demo_left_out"],
     },
     {
         "trigger": ["stop", "done"],

@@ -381,6 +381,131 @@ def test_a_child_whose_every_take_differs_as_much_is_asked_again_only_once(
     assert len(r.library.learned[0][1]) == 3
 
 
+def _lesson_bench() -> Any:
+    """``bench/agreement_lessons.py`` as a module."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "bench" / "agreement_lessons.py"
+    spec = importlib.util.spec_from_file_location("agreement_lessons", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+SHIFT = 5.0  # take k stands k * 5 m to the side: how a fake measure tells takes apart
+
+
+def take_of(values: np.ndarray[Any, Any]) -> int:
+    return round(float(np.nanmedian(values[:, 2, 0])) / SHIFT)
+
+
+def judged_by(monkeypatch: pytest.MonkeyPatch, d: np.ndarray[Any, Any]) -> None:
+    """The agreement check reads the dissimilarities between takes from ``d``."""
+
+    def table(demos: Any, *, columns: Any = None) -> np.ndarray[Any, Any]:
+        ids = [take_of(v) for v in demos]
+        return np.asarray(d[np.ix_(ids, ids)])
+
+    monkeypatch.setattr(agreement, "dissimilarities", table)
+
+
+def show_takes(r: Rig, n: int) -> None:
+    """Takes 0 … n-1 (each ``SHIFT`` further aside), until the lesson is learned."""
+    base = demo("goodbye", 0)
+    for k in range(n):
+        if r.library.learned:
+            break
+        frames = base.copy()
+        frames[..., 0] += SHIFT * k
+        r.hear("start")
+        feed(r, frames)
+        r.hear("stop")
+
+
+def test_leaving_out_a_kept_take_that_leaves_enough_learns_without_another(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Takes 0 and 1 agree, take 2 does not and is kept aside; take 3 agrees with 1 and
+    2, so take 0 was the odd one. That leaves three takes: the robot says it left
+    number 1 out and learns, instead of asking for a fifth."""
+    d = np.zeros((4, 4))
+    for (i, j), v in {(0, 1): 0.5, (0, 2): 1.5, (1, 2): 1.2, (0, 3): 1.6, (1, 3): 0.4,
+                      (2, 3): 0.4}.items():
+        d[i, j] = d[j, i] = v
+    judged_by(monkeypatch, d)
+    r = rig(check_agreement=True, demos_to_learn=3)
+    to_imitate(r)
+    r.hear("learn this movement")
+    show_takes(r, 4)
+    assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"] == [3, 1]
+    assert ("demo_left_out", {"n": 1}) in r.speech.lines
+    assert "demo_disagrees" not in [line for line, _ in r.speech.lines[-3:]]
+    assert [take_of(x.values) for x in r.library.learned[0][1]] == [1, 2, 3]
+
+
+def test_the_same_for_takes_taught_by_moving_the_robots_arms(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Kinesthetic takes (10 Hz joint states), told apart by their length: take k
+    lasts 1 + 0.5 k seconds. The dissimilarities are those of the skeleton test, twice
+    as large (the arm threshold is 1.51, the body's 0.87)."""
+    d = np.zeros((4, 4))
+    for (i, j), v in {(0, 1): 0.5, (0, 2): 1.5, (1, 2): 1.2, (0, 3): 1.6, (1, 3): 0.4,
+                      (2, 3): 0.4}.items():
+        d[i, j] = d[j, i] = 2.0 * v
+
+    def take(values: Any) -> int:
+        return round((len(values) / 10.0 - 1.0) / 0.5)
+
+    def table(demos: Any, *, columns: Any = None) -> np.ndarray[Any, Any]:
+        assert columns is not None  # judged in joint space
+        ids = [take(v) for v in demos]
+        return np.asarray(d[np.ix_(ids, ids)])
+
+    monkeypatch.setattr(agreement, "dissimilarities", table)
+    r = rig(check_agreement=True, demos_to_learn=3, kinesthetic_hz=10.0)
+    to_imitate(r)
+    r.hear("learn by touch")
+    r.hear("call it lift")
+    for k in range(4):
+        if k:
+            r.hear("start")
+        r.robot_angles(1.0 + 0.5 * k)
+        r.hear("stop")
+    assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"] == [3, 1]
+    assert ("demo_left_out", {"n": 1}) in r.speech.lines
+    assert [take(x.values) for x in r.library.learned[0][1]] == [1, 2, 3]
+
+
+def test_the_lesson_bench_judges_takes_as_the_machine_does(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``bench/agreement_lessons.py`` follows the machine's lesson logic (what is kept,
+    left out, kept aside and forgotten) rather than calling it: both are given the
+    same dissimilarities between six takes, 40 times, and must keep the same takes and
+    turn down as many."""
+    bench = _lesson_bench()
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        d = rng.choice([0.3, 0.6, 0.8, 0.95, 1.1, 1.3, 1.6, 2.2], size=(6, 6))
+        d = np.triu(d, 1) + np.triu(d, 1).T
+        judged_by(monkeypatch, d)
+        done, kept, turned = bench.lesson(d, range(6), agreement.RELATIVE)
+        r = rig(check_agreement=True, demos_to_learn=3)
+        to_imitate(r)
+        r.hear("learn this movement")
+        show_takes(r, 6)
+        rejected = [e for e in r.emitter.events if e["kind"] == "demo_rejected"]
+        assert len(rejected) == turned, (d, kept)
+        if done:
+            assert [take_of(x.values) for x in r.library.learned[0][1]] == kept, d
+        else:
+            assert not r.library.learned
+            assert [take_of(x.values) for x in r.machine.demos] == kept, d
+
+
 def test_two_takes_of_one_punch_agree_though_the_shoulders_are_read_apart() -> None:
     """The Portuguese scenario's lesson on the machine: two 3-s takes of one punch, the
     second with the shoulders read 12 % narrower (the skeleton fit's drift; the
