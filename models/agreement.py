@@ -32,7 +32,10 @@ angles that do not move the arm (an elbow's yaw while it is straight). The thres
 :data:`BODY_THRESHOLD` was chosen on real repeats: MSR Action3D's adults doing one
 action two or three times (``bench/agreement_real.py``); :data:`ARM_THRESHOLD` on
 synthetic repeats of one movement versus pairs of different movements, retargeted to
-NAO (``bench/agreement.py``). The numbers are in ``docs/agreement.md``.
+NAO (``bench/agreement.py``). With three or more demonstrations the odd one must also
+stand out from how the others differ from each other (:data:`RELATIVE`,
+:func:`odd_one`): a child's own looseness is the scale (``bench/agreement_lessons.py``
+measures whole lessons). The numbers are in ``docs/agreement.md``.
 """
 
 from __future__ import annotations
@@ -63,8 +66,10 @@ ARM_THRESHOLD: Final[float] = 1.51
 #: With three or more demonstrations, how many times further from the others than they
 #: are from each other the odd one must be (as well as above the threshold): real
 #: children's repeats differ from each other by about the threshold, so a fixed
-#: threshold alone turns down one after another (chosen on the Kinder-Gator tuning
-#: participants' lessons, docs/agreement.md "A child's own looseness").
+#: threshold alone turns down one after another. The largest of 1.1, 1.2, … 1.5 whose
+#: tuning children's lessons learn an odd take at most 5 points more often than with
+#: the threshold alone (bench/agreement_lessons.py; docs/agreement.md "A child's own
+#: looseness").
 RELATIVE: Final[float] = 1.4
 #: The quantile of the matched frames' distances that is measured: the median. The
 #: 70th percentile separates real repeats from different actions better on MSR
