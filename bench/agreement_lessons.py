@@ -7,7 +7,7 @@ them, judged as the FSM does (``fsm/machine.py``: ``_agrees``,
 with the kept ones and the last one left out, by :func:`models.agreement.odd_one`,
 until :data:`DEMOS_TO_LEARN` are kept. The rule is run twice: as shipped
 (:data:`models.agreement.RELATIVE`) and with the threshold alone (``relative=0``, the
-rule before 2026-12-18).
+rule before the seventh session of 2026-12-18).
 
 Real repeats (``$NAOMI_SHARED_DATA`` or ``../shared/data``):
 

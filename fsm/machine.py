@@ -738,8 +738,9 @@ class Interaction:
 
     def _agrees(self, candidate: np.ndarray[Any, Any], columns: Sequence[str] | None) -> bool:
         """Compare the new demonstration with the kept ones and the last one left out
-        (:mod:`models.agreement`). Of two that disagree the newer is left out but kept
-        aside: if the next one agrees with it, the kept one was the odd one. Sets
+        (:func:`models.agreement.outlier`: from three on, the odd one must also stand
+        out from how the others differ). Of two that disagree the newer is left out but
+        kept aside: if the next one agrees with it, the kept one was the odd one. Sets
         ``_odd``: None (they agree), -1 (the new one is odd) or the index of the kept
         demonstration that is odd."""
         self._odd = None
@@ -1107,6 +1108,10 @@ class Interaction:
                 self.demos.append(new)
             self._aside = None
         self.emitter.event("demo_rejected", n=self._odd_number)
+        if self._odd is not None and self._odd >= 0 and new is not None:
+            # the new one stays (and the one left out before): the count shown and
+            # measured follows the demonstrations kept
+            self.emitter.event("demo_recorded", n=len(self.demos))
 
     def _new_demo(self) -> Demo | None:
         """The demonstration being recorded (taken out of its buffer), if it counts."""

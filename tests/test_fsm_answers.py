@@ -440,8 +440,10 @@ def test_leaving_out_a_kept_take_that_leaves_enough_learns_without_another(
     r.hear("learn this movement")
     show_takes(r, 4)
     assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"] == [3, 1]
-    assert ("demo_left_out", {"n": 1}) in r.speech.lines
-    assert "demo_disagrees" not in [line for line, _ in r.speech.lines[-3:]]
+    said = [line for line in r.speech.lines if line[0] in ("demo_disagrees", "demo_left_out")]
+    assert said == [("demo_disagrees", {"n": 3}), ("demo_left_out", {"n": 1})]
+    # the count shown follows the takes kept: 1, 2, then 3 once number 1 was left out
+    assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_recorded"] == [1, 2, 3]
     assert [take_of(x.values) for x in r.library.learned[0][1]] == [1, 2, 3]
 
 
@@ -477,6 +479,8 @@ def test_the_same_for_takes_taught_by_moving_the_robots_arms(
     assert [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"] == [3, 1]
     assert ("demo_left_out", {"n": 1}) in r.speech.lines
     assert [take(x.values) for x in r.library.learned[0][1]] == [1, 2, 3]
+    assert r.emitter.path()[-2:] == ["learn", "reproduce"]
+    assert r.robot.stiffness == 1.0  # the arms are held again
 
 
 def test_the_lesson_bench_judges_takes_as_the_machine_does(
@@ -488,6 +492,7 @@ def test_the_lesson_bench_judges_takes_as_the_machine_does(
     turn down as many."""
     bench = _lesson_bench()
     rng = np.random.default_rng(3)
+    left_out = 0  # lessons learned once a kept take was left out
     for _ in range(40):
         d = rng.choice([0.3, 0.6, 0.8, 0.95, 1.1, 1.3, 1.6, 2.2], size=(6, 6))
         d = np.triu(d, 1) + np.triu(d, 1).T
@@ -504,6 +509,8 @@ def test_the_lesson_bench_judges_takes_as_the_machine_does(
         else:
             assert not r.library.learned
             assert [take_of(x.values) for x in r.machine.demos] == kept, d
+        left_out += any(line[0] == "demo_left_out" for line in r.speech.lines)
+    assert left_out >= 3  # the sets reach that path too
 
 
 def test_two_takes_of_one_punch_agree_though_the_shoulders_are_read_apart() -> None:
