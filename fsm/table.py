@@ -189,16 +189,24 @@ TRANSITIONS: Final[list[Transition]] = [
     *_back("no", "listen", after="say_cancelled"),
     {"trigger": "start", "source": "listen", "dest": "record_demo"},
     # a demonstration unlike the others is dropped and another asked for; when the odd
-    # one was a kept one and enough are left without it, they are learned
+    # one was a kept one and enough are left without it, or the lesson is "done", the
+    # others are learned
     {
-        "trigger": ["stop", "done"],
+        "trigger": "stop",
         "source": "record_demo",
         "dest": "learn",
         "conditions": "window_demo_odd_left_out_completes",
         "before": ["drop_disagreeing_demo", "say_demo_left_out"],
     },
     {
-        "trigger": ["stop", "done"],
+        "trigger": "done",
+        "source": "record_demo",
+        "dest": "learn",
+        "unless": "window_demo_agrees",
+        "before": ["drop_disagreeing_demo", "say_demo_left_out"],
+    },
+    {
+        "trigger": "stop",
         "source": "record_demo",
         "dest": "listen",
         "unless": "window_demo_agrees",
@@ -243,14 +251,21 @@ TRANSITIONS: Final[list[Transition]] = [
         "before": "forget_demos",
     },
     {
-        "trigger": ["stop", "done"],
+        "trigger": "stop",
         "source": "kinesthetic",
         "dest": "learn",
         "conditions": "touch_demo_odd_left_out_completes",
         "before": ["drop_disagreeing_demo", "say_demo_left_out"],
     },
     {
-        "trigger": ["stop", "done"],
+        "trigger": "done",
+        "source": "kinesthetic",
+        "dest": "learn",
+        "unless": "touch_demo_agrees",
+        "before": ["drop_disagreeing_demo", "say_demo_left_out"],
+    },
+    {
+        "trigger": "stop",
         "source": "kinesthetic",
         "dest": None,
         "unless": "touch_demo_agrees",

@@ -447,6 +447,39 @@ def test_leaving_out_a_kept_take_that_leaves_enough_learns_without_another(
     assert [take_of(x.values) for x in r.library.learned[0][1]] == [1, 2, 3]
 
 
+@pytest.mark.parametrize("odd", [2, 0])
+def test_done_after_an_odd_take_learns_from_the_others(
+    monkeypatch: pytest.MonkeyPatch, odd: int
+) -> None:
+    """"Done" ends the lesson: when the take it ends is unlike the others, the odd one
+    (that take, or an earlier one) is left out and the rest are learned, instead of
+    asking for another."""
+    d = np.full((3, 3), 0.4)
+    np.fill_diagonal(d, 0.0)
+    for j in range(3):
+        if j != odd:
+            d[odd, j] = d[j, odd] = 1.6
+    judged_by(monkeypatch, d)
+    r = rig(check_agreement=True, demos_to_learn=5)
+    to_imitate(r)
+    r.hear("learn this movement")
+    base = demo("goodbye", 0)
+    for k in range(3):
+        frames = base.copy()
+        frames[..., 0] += SHIFT * k
+        r.hear("start")
+        feed(r, frames)
+        r.hear("done" if k == 2 else "stop")
+    rejected = [e["n"] for e in r.emitter.events if e["kind"] == "demo_rejected"]
+    assert r.library.learned, r.emitter.path()
+    learned = [take_of(x.values) for x in r.library.learned[0][1]]
+    if odd == 2:
+        assert rejected == [3] and learned == [0, 1]
+    else:  # take 1 was set aside (1.6 from take 0); take 2 agrees with it
+        assert rejected == [2, 1] and learned == [1, 2]
+    assert ("demo_left_out", {"n": rejected[-1]}) in r.speech.lines
+
+
 def test_the_same_for_takes_taught_by_moving_the_robots_arms(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:

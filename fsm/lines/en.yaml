@@ -49,7 +49,7 @@ confirmed:
   - "I thought so! {movement}! Watch me do it."
 confirm_no: "Oh, then I don't know this one yet. Will you teach me? Say start when you are ready."
 demo_disagrees: "Hmm, number {n} looked different from the others, so I left it out. Show me the same movement again: say start."
-demo_left_out: "Hmm, number {n} looked different from the others, so I left it out. I have enough to learn from now."
+demo_left_out: "Hmm, number {n} looked different from the others, so I left it out. I will learn from the others."
 motion_failed: "Oops, I couldn't do {movement} just now."
 robot_missing: "I can see you, but I can't move yet: my body is not connected. Please wait for me."
 robot_lost: "Oh no, I can't feel my body. Please wait, I'll be back soon."

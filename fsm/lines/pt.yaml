@@ -49,7 +49,7 @@ confirmed:
   - "Bem me parecia! {movement}! Vê como eu faço."
 confirm_no: "Ah, então ainda não conheço este. Ensinas-me? Diz começa quando quiseres."
 demo_disagrees: "Hum, o número {n} pareceu diferente dos outros, por isso deixei-o de fora. Mostra-me outra vez o mesmo movimento: diz começa."
-demo_left_out: "Hum, o número {n} pareceu diferente dos outros, por isso deixei-o de fora. Já tenho o suficiente para aprender."
+demo_left_out: "Hum, o número {n} pareceu diferente dos outros, por isso deixei-o de fora. Vou aprender com os outros."
 motion_failed: "Ups, agora não consegui fazer {movement}."
 robot_missing: "Estou a ver-te, mas ainda não me consigo mexer: o meu corpo não está ligado. Espera por mim, por favor."
 robot_lost: "Oh não, não sinto o meu corpo. Espera um bocadinho, já volto."
