@@ -79,6 +79,29 @@ INTERNAL_TRIGGERS: Final[tuple[str, ...]] = (
 Transition = dict[str, Any]
 
 
+def _left_out(source: str, demo: str) -> list[Transition]:
+    """A take unlike the others, in ``source`` (``demo``: "window" or "touch"): learn
+    from the others when leaving the odd one out leaves enough (``stop``) or the lesson
+    is over (``done``); the robot says which one it left out."""
+    left_out = ["drop_disagreeing_demo", "say_demo_left_out"]
+    return [
+        {
+            "trigger": "stop",
+            "source": source,
+            "dest": "learn",
+            "conditions": f"{demo}_demo_odd_left_out_completes",
+            "before": list(left_out),
+        },
+        {
+            "trigger": "done",
+            "source": source,
+            "dest": "learn",
+            "unless": f"{demo}_demo_agrees",
+            "before": list(left_out),
+        },
+    ]
+
+
 def _back(
     trigger: str | list[str], source: str | list[str], *, safe_posture: bool = True,
     **extra: Any,
@@ -191,20 +214,7 @@ TRANSITIONS: Final[list[Transition]] = [
     # a demonstration unlike the others is dropped and another asked for; when the odd
     # one was a kept one and enough are left without it, or the lesson is "done", the
     # others are learned
-    {
-        "trigger": "stop",
-        "source": "record_demo",
-        "dest": "learn",
-        "conditions": "window_demo_odd_left_out_completes",
-        "before": ["drop_disagreeing_demo", "say_demo_left_out"],
-    },
-    {
-        "trigger": "done",
-        "source": "record_demo",
-        "dest": "learn",
-        "unless": "window_demo_agrees",
-        "before": ["drop_disagreeing_demo", "say_demo_left_out"],
-    },
+    *_left_out("record_demo", "window"),
     {
         "trigger": "stop",
         "source": "record_demo",
@@ -250,20 +260,7 @@ TRANSITIONS: Final[list[Transition]] = [
         "conditions": "robot_ready",
         "before": "forget_demos",
     },
-    {
-        "trigger": "stop",
-        "source": "kinesthetic",
-        "dest": "learn",
-        "conditions": "touch_demo_odd_left_out_completes",
-        "before": ["drop_disagreeing_demo", "say_demo_left_out"],
-    },
-    {
-        "trigger": "done",
-        "source": "kinesthetic",
-        "dest": "learn",
-        "unless": "touch_demo_agrees",
-        "before": ["drop_disagreeing_demo", "say_demo_left_out"],
-    },
+    *_left_out("kinesthetic", "touch"),
     {
         "trigger": "stop",
         "source": "kinesthetic",
