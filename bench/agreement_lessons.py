@@ -5,9 +5,9 @@ and how often it lets an odd demonstration into what is learned.
 them, judged as the FSM does (``fsm/machine.py``: ``_agrees``,
 ``drop_disagreeing_demo``; :func:`lesson` below follows it): each new take is compared
 with the kept ones and the last one left out, by :func:`models.agreement.odd_one`,
-until :data:`DEMOS_TO_LEARN` are kept. The rule is run twice: as shipped
-(:data:`models.agreement.RELATIVE`) and with the threshold alone (``relative=0``, the
-rule before the seventh session of 2026-12-18).
+until :data:`DEMOS_TO_LEARN` (the shipped ``fsm.demos_to_learn``) are kept. The rule is
+run twice: as shipped (:data:`models.agreement.RELATIVE`) and with the threshold alone
+(``relative=0``, the rule before the seventh session of 2026-12-18).
 
 Real repeats (``$NAOMI_SHARED_DATA`` or ``../shared/data``):
 
@@ -48,6 +48,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from app.config import load_config  # noqa: E402
 from app.eval_library import KG_TUNING_PARTICIPANTS, RECORDING_START_S  # noqa: E402
 from models import agreement  # noqa: E402
 from models.augment import mirror_window  # noqa: E402
@@ -59,7 +60,7 @@ from models.datasets import (  # noqa: E402
     read_msr_action3d,
 )
 
-DEMOS_TO_LEARN = 3  # config.yaml fsm.demos_to_learn
+DEMOS_TO_LEARN = load_config().fsm.demos_to_learn  # as config.yaml ships it
 ODD_PER_SET = 8
 MSR_CALIBRATION = frozenset({1, 3, 5, 7, 9})
 #: Kinder-Gator motion families whose four trials stand in for four takes.
@@ -75,16 +76,6 @@ Matrix = np.ndarray
 Set = tuple[str, Matrix, list[int], list[int]]  # (group, dissimilarities, pool, odd ones)
 
 
-def matrix(seqs: Sequence[np.ndarray]) -> Matrix:
-    """Dissimilarities between one person's sequences, scaled by one shoulder width."""
-    width = agreement.shoulder_width(*seqs)
-    n = len(seqs)
-    d = np.zeros((n, n))
-    for i, j in itertools.combinations(range(n), 2):
-        d[i, j] = d[j, i] = agreement.dissimilarity(seqs[i], seqs[j], width=width)
-    return d
-
-
 def msr_sets(root: Path) -> Iterator[Set]:
     by: dict[int, list[tuple[int, np.ndarray]]] = defaultdict(list)
     for e in sorted(list_msr_action3d(root, protocol=False), key=lambda e: e.repetition):
@@ -93,7 +84,7 @@ def msr_sets(root: Path) -> Iterator[Set]:
         except DatasetError:
             continue
     for subject, items in sorted(by.items()):
-        d = matrix([f for _, f in items])
+        d = agreement.dissimilarities([f for _, f in items])
         actions = [a for a, _ in items]
         half = "tuning" if subject in MSR_CALIBRATION else "held-out"
         for a in sorted(set(actions)):
@@ -112,7 +103,7 @@ def kinder_gator_sets(root: Path) -> Iterator[Set]:
             frames = mirror_window(frames)
         by[(e.participant, e.group)].append((e.motion, frames))
     for (person, group), items in sorted(by.items()):
-        d = matrix([f for _, f in items])
+        d = agreement.dissimilarities([f for _, f in items])
         motions = [m for m, _ in items]
         half = "tuning" if person in KG_TUNING_PARTICIPANTS else "held-out"
         for family in FAMILIES:
